@@ -1,0 +1,23 @@
+# seat_twin: two commands do all the set-up on a fresh machine.
+#   make demo   run the main job (the node graph on the bundled default bag)
+#   make test   run the test suite
+VENV := .venv
+BIN := $(VENV)/bin
+PYTEST_ARGS ?= -q
+
+.PHONY: setup demo test bench clean
+
+setup:
+	@bash scripts/bootstrap.sh
+
+demo: setup
+	$(BIN)/seat-twin demo
+
+test: setup
+	@bash scripts/run_tests.sh $(PYTEST_ARGS)
+
+bench: setup
+	$(BIN)/python bench/run_all.py
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache

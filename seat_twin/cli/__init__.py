@@ -1,0 +1,1 @@
+"""The ``seat-twin`` command line: thin shells that parse arguments, call the core, print."""

@@ -1,0 +1,53 @@
+"""Helpers shared by the subcommands: JSON output on stdout, logs on stderr, error exit codes."""
+from __future__ import annotations
+
+import json
+import logging
+import math
+import sys
+from typing import Any
+
+import numpy as np
+
+log = logging.getLogger('seat_twin')
+
+
+def setup_logging(verbose: int = 0) -> None:
+    """Send log records to stderr (stdout is reserved for results / JSON)."""
+    level = logging.WARNING - 10 * min(verbose, 2)
+    logging.basicConfig(level=level, stream=sys.stderr,
+                        format='%(levelname)s %(name)s: %(message)s')
+
+
+def _jsonable(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        val = float(obj)
+        return val if math.isfinite(val) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (np.bool_,)):
+        return bool(obj)
+    return obj
+
+
+def print_json(obj: Any) -> None:
+    """Print one JSON object on stdout (numpy types converted, non-finite floats as null)."""
+    sys.stdout.write(json.dumps(_jsonable(obj), indent=None, sort_keys=False) + '\n')
+    sys.stdout.flush()
+
+
+def parse_float_list(text: str, what: str) -> list[float]:
+    """Parse ``"0.5,1,2"`` into floats; raise ``ValueError`` naming ``what`` on bad input."""
+    try:
+        vals = [float(v) for v in text.split(',') if v.strip()]
+    except ValueError as exc:
+        raise ValueError(f'{what}: expected comma-separated numbers, got {text!r}') from exc
+    if not vals:
+        raise ValueError(f'{what}: empty list')
+    return vals

@@ -1,0 +1,76 @@
+"""Entry point of the ``seat-twin`` command.
+
+Each subcommand lives in its own module ``seat_twin.cli.<module>`` that defines
+``register(subparsers)`` (adds its parser and sets ``func``) and keeps heavy imports inside the
+function that runs it, so ``seat-twin --help`` stays fast. ``func(args)`` returns an exit code.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+from seat_twin import __version__
+from seat_twin.cli._common import setup_logging
+from seat_twin.errors import SeatTwinError
+
+# Subcommand modules, in the order --help lists them.
+SUBCOMMAND_MODULES = [
+    'demo',
+    'simulate',
+    'iso',
+    'seat',
+    'design',
+    'compare',
+    'apparent_mass',
+    'fit',
+    'bag',
+    'launch',
+    'param',
+    'monitor',
+    'gap',
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog='seat-twin',
+        description='Digital twin of a fore-and-aft seat-suspension vibration test rig '
+                    '(Fleury & Mistrot 2006 model, ISO 2631-1 evaluation, ROS 2 graph).')
+    parser.add_argument('--version', action='version', version=f'seat-twin {__version__}')
+    parser.add_argument('-v', '--verbose', action='count', default=0,
+                        help='more log output on stderr (repeat for debug)')
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND')
+    for name in SUBCOMMAND_MODULES:
+        try:
+            module = importlib.import_module(f'seat_twin.cli.{name}')
+        except ModuleNotFoundError as exc:
+            if exc.name == f'seat_twin.cli.{name}':
+                continue  # subcommand not part of this build
+            raise
+        module.register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    setup_logging(args.verbose)
+    if not getattr(args, 'func', None):
+        parser.print_help()
+        return 1
+    try:
+        return int(args.func(args) or 0)
+    except SeatTwinError as exc:
+        print(f'seat-twin {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    except (FileNotFoundError, ValueError) as exc:
+        print(f'seat-twin {args.command}: error: {exc}', file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print('interrupted', file=sys.stderr)
+        return 130
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,49 @@
+"""Locate the package's data: ``config/`` presets and bundled ``bags/``.
+
+From a source tree (editable install) they sit beside the package; from a colcon install
+``config/`` is under ``share/seat_twin``.
+"""
+from __future__ import annotations
+
+import os
+import sys
+from pathlib import Path
+
+_SOURCE_ROOT = Path(__file__).resolve().parent.parent
+
+
+def source_root() -> Path:
+    """Repository root when running from a source tree."""
+    return _SOURCE_ROOT
+
+
+def config_dir() -> Path:
+    """Directory holding the YAML presets."""
+    local = _SOURCE_ROOT / 'config'
+    if local.is_dir():
+        return local
+    share = Path(sys.prefix) / 'share' / 'seat_twin' / 'config'
+    if share.is_dir():
+        return share
+    prefix = os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep)
+    for p in prefix:
+        cand = Path(p) / 'share' / 'seat_twin' / 'config'
+        if cand.is_dir():
+            return cand
+    raise FileNotFoundError('seat_twin config/ directory not found (looked beside the package, '
+                            f'in {sys.prefix}/share/seat_twin and AMENT_PREFIX_PATH)')
+
+
+def config_path(name: str) -> Path:
+    """Path of one preset in ``config/`` (``name`` with or without ``.yaml``)."""
+    fname = name if name.endswith('.yaml') else name + '.yaml'
+    path = config_dir() / fname
+    if not path.is_file():
+        have = sorted(p.name for p in config_dir().glob('*.yaml'))
+        raise FileNotFoundError(f'config preset {fname!r} not found in {config_dir()}; have {have}')
+    return path
+
+
+def bags_dir() -> Path:
+    """Directory holding the bundled recordings (rosbag2 directories)."""
+    return _SOURCE_ROOT / 'bags'
