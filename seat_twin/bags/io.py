@@ -1,0 +1,665 @@
+"""Read and write acceleration recordings as bags (rosbags; no rclpy).
+
+Reading (:func:`read_series`, :func:`read_many`, :func:`bag_info`) works on anything rosbags'
+``AnyReader`` opens: rosbag2 directories (MCAP or sqlite3 storage), a bare ``.mcap`` file and a
+ROS 1 ``.bag`` file. Writing (:func:`write_bag`) produces rosbag2 directories, format version 9,
+MCAP storage with zstd-compressed chunks.
+
+Supported message types and fields (values in SI units, m/s^2 for accelerations, N for forces):
+
+================================  ===============================================================
+``geometry_msgs/msg/AccelStamped``  ``accel.linear.{x,y,z}``, ``accel.angular.{x,y,z}``
+``sensor_msgs/msg/Imu``             ``linear_acceleration.{x,y,z}`` (alias ``accel.linear.*``),
+                                    ``angular_velocity.{x,y,z}``, ``orientation.{x,y,z,w}``
+``geometry_msgs/msg/Vector3Stamped``  ``vector.{x,y,z}``
+``geometry_msgs/msg/WrenchStamped`` ``force.{x,y,z}``, ``torque.{x,y,z}``
+================================  ===============================================================
+
+Time base: every sample is stamped with its **header stamp** (``t_ns``, integer ns); the bag's
+log (receive) time is kept beside it as ``log_ns``.
+
+Bad samples policy: reading never drops or reorders anything. A :class:`Series` holds the
+samples exactly as recorded, in bag (log-time) order, and counts what is wrong with them:
+``n_nonfinite`` (NaN/inf values), ``n_backwards`` (header stamp earlier than the previous one)
+and ``n_repeated`` (equal to the previous one). :meth:`Series.validate` raises
+:class:`~seat_twin.errors.SignalError` naming the topic and the first bad sample index;
+:meth:`Series.cleaned` returns a copy without the bad samples plus a count of what was removed,
+for callers (the excitation node) that choose a counted, logged skip.
+
+Speed: decoding uses a vectorised path for the fixed-layout types above (little-endian CDR and
+ROS 1 serialisation, one ``numpy`` view over all messages of a connection), checked against
+rosbags' own deserialiser in ``test/test_bags_io.py``; other encodings fall back to rosbags'
+deserialiser. Writing builds all CDR messages in one ``numpy`` array.
+
+Sign convention: x fore-and-aft, positive forward (a deceleration is negative x), z vertical.
+"""
+from __future__ import annotations
+
+import json
+import math
+import struct
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Iterable, Mapping, Sequence
+
+import numpy as np
+
+from seat_twin.errors import BagError, SignalError
+
+ACCEL_STAMPED = 'geometry_msgs/msg/AccelStamped'
+IMU = 'sensor_msgs/msg/Imu'
+VECTOR3_STAMPED = 'geometry_msgs/msg/Vector3Stamped'
+WRENCH_STAMPED = 'geometry_msgs/msg/WrenchStamped'
+
+_XYZ = ('x', 'y', 'z')
+
+
+def _names(prefix: str, comps: Sequence[str] = _XYZ) -> list[str]:
+    return [f'{prefix}.{c}' for c in comps]
+
+
+def _cov(prefix: str) -> list[str]:
+    return [f'{prefix}[{i}]' for i in range(9)]
+
+
+# float64 fields after the header, in serialisation order (all these types are a Header followed
+# by a fixed number of float64). Index in this list = position of the double.
+_LAYOUTS: dict[str, list[str]] = {
+    ACCEL_STAMPED: _names('accel.linear') + _names('accel.angular'),
+    IMU: (_names('orientation', ('x', 'y', 'z', 'w')) + _cov('orientation_covariance')
+          + _names('angular_velocity') + _cov('angular_velocity_covariance')
+          + _names('linear_acceleration') + _cov('linear_acceleration_covariance')),
+    VECTOR3_STAMPED: _names('vector'),
+    WRENCH_STAMPED: _names('force') + _names('torque'),
+}
+SUPPORTED_TYPES = tuple(_LAYOUTS)
+
+# Which 3-vector write_bag fills for each type.
+_WRITE_VECTOR = {
+    ACCEL_STAMPED: 'accel.linear',
+    IMU: 'linear_acceleration',
+    VECTOR3_STAMPED: 'vector',
+    WRENCH_STAMPED: 'force',
+}
+
+_SHORT_TYPES = {t.split('/')[-1]: t for t in SUPPORTED_TYPES}
+_SHORT_TYPES.update({t.replace('/msg/', '/'): t for t in SUPPORTED_TYPES})
+
+
+def normalize_msgtype(msgtype: str) -> str:
+    """``'AccelStamped'`` / ``'geometry_msgs/AccelStamped'`` -> ``'geometry_msgs/msg/AccelStamped'``."""
+    if msgtype in _LAYOUTS:
+        return msgtype
+    return _SHORT_TYPES.get(msgtype, msgtype)
+
+
+def resolve_field(msgtype: str, field: str) -> tuple[str, int]:
+    """Map ``field`` of ``msgtype`` to its canonical name and double index in the layout.
+
+    ``accel.linear.*`` is accepted for Imu as an alias of ``linear_acceleration.*``.
+
+    Raises:
+        BagError: the type is unsupported or the field does not exist (lists the valid fields).
+    """
+    mt = normalize_msgtype(msgtype)
+    if mt not in _LAYOUTS:
+        raise BagError(f'message type {msgtype!r} is not supported; expected one of '
+                       f'{list(SUPPORTED_TYPES)}')
+    layout = _LAYOUTS[mt]
+    name = field
+    if mt == IMU and field.startswith('accel.linear.'):
+        name = 'linear_acceleration.' + field.split('.')[-1]
+    if name not in layout:
+        valid = [f for f in layout if '[' not in f]
+        raise BagError(f'field {field!r} does not exist in {mt}; expected one of {valid}')
+    return name, layout.index(name)
+
+
+@dataclass
+class Series:
+    """One scalar channel read from a bag.
+
+    Attributes:
+        t_ns: (N,) int64, header stamps in ns since the epoch (as recorded, not re-sorted).
+        values: (N,) float64, the field's values in SI units (m/s^2 for accelerations).
+        topic, msgtype, field: where they came from (``field`` canonical, e.g.
+            ``linear_acceleration.x`` when ``accel.linear.x`` was asked of an Imu topic).
+        log_ns: (N,) int64, the bag's log (receive) timestamps in ns.
+        path: the bag read.
+        n_nonfinite, n_backwards, n_repeated: counts of NaN/inf values, stamps earlier than
+            their predecessor, stamps equal to their predecessor (see module docstring).
+    """
+
+    t_ns: np.ndarray
+    values: np.ndarray
+    topic: str
+    msgtype: str
+    field: str
+    log_ns: np.ndarray | None = None
+    path: str = ''
+    n_nonfinite: int = 0
+    n_backwards: int = 0
+    n_repeated: int = 0
+    frame_id: str = ''
+
+    def __post_init__(self) -> None:
+        self.t_ns = np.asarray(self.t_ns, dtype=np.int64)
+        self.values = np.asarray(self.values, dtype=np.float64)
+        if self.log_ns is None:
+            self.log_ns = self.t_ns.copy()
+        self.log_ns = np.asarray(self.log_ns, dtype=np.int64)
+        if self.t_ns.shape != self.values.shape or self.t_ns.ndim != 1:
+            raise SignalError(f'{self.topic}: t_ns {self.t_ns.shape} and values '
+                              f'{self.values.shape} must be equal-length 1-D arrays')
+        self.n_nonfinite = int(np.count_nonzero(~np.isfinite(self.values)))
+        d = np.diff(self.t_ns)
+        self.n_backwards = int(np.count_nonzero(d < 0))
+        self.n_repeated = int(np.count_nonzero(d == 0))
+
+    def __len__(self) -> int:
+        return int(self.t_ns.shape[0])
+
+    @property
+    def t_s(self) -> np.ndarray:
+        """(N,) float64, seconds since the first sample's stamp."""
+        if not len(self):
+            return np.zeros(0)
+        return (self.t_ns - self.t_ns[0]).astype(np.float64) * 1e-9
+
+    @property
+    def fs_hz(self) -> float:
+        """Sample rate in Hz from the median positive stamp difference (nan if undefined)."""
+        d = np.diff(self.t_ns)
+        d = d[d > 0]
+        if not d.size:
+            return math.nan
+        return 1e9 / float(np.median(d))
+
+    @property
+    def duration_s(self) -> float:
+        """Last minus first stamp, s."""
+        return float(self.t_ns[-1] - self.t_ns[0]) * 1e-9 if len(self) else 0.0
+
+    @property
+    def ok(self) -> bool:
+        """True when no sample is non-finite and stamps strictly increase."""
+        return not (self.n_nonfinite or self.n_backwards or self.n_repeated)
+
+    def problems(self) -> list[str]:
+        """Human-readable list of what is wrong (empty if :attr:`ok`), with first indices."""
+        out = []
+        if self.n_nonfinite:
+            i = int(np.flatnonzero(~np.isfinite(self.values))[0])
+            out.append(f'{self.n_nonfinite} non-finite value(s), first at sample {i}')
+        d = np.diff(self.t_ns)
+        if self.n_backwards:
+            i = int(np.flatnonzero(d < 0)[0]) + 1
+            out.append(f'{self.n_backwards} stamp(s) going backwards, first at sample {i} '
+                       f'({self.t_ns[i]} ns after {self.t_ns[i - 1]} ns)')
+        if self.n_repeated:
+            i = int(np.flatnonzero(d == 0)[0]) + 1
+            out.append(f'{self.n_repeated} repeated stamp(s), first at sample {i}')
+        return out
+
+    def validate(self, min_samples: int = 1) -> 'Series':
+        """Return self if usable, else raise SignalError naming topic, problem and sample index."""
+        if len(self) < min_samples:
+            raise SignalError(f'{self.path}: topic {self.topic!r} has {len(self)} samples, '
+                              f'expected at least {min_samples}')
+        probs = self.problems()
+        if probs:
+            raise SignalError(f'{self.path}: topic {self.topic!r} field {self.field!r}: '
+                              + '; '.join(probs))
+        return self
+
+    def cleaned(self) -> tuple['Series', dict[str, int]]:
+        """Copy without non-finite samples and without samples whose stamp does not exceed
+        the latest kept stamp (so the result strictly increases). Returns (series, removed)
+        with removed = ``{'nonfinite': n, 'backwards': n}``."""
+        finite = np.isfinite(self.values)
+        t = self.t_ns
+        keep = finite.copy()
+        # a sample is kept only if its stamp exceeds the running max of kept stamps before it
+        run_max = np.maximum.accumulate(np.where(finite, t, np.iinfo(np.int64).min))
+        prev_max = np.concatenate(([np.iinfo(np.int64).min], run_max[:-1]))
+        mono = t > prev_max
+        keep &= mono
+        removed = {'nonfinite': int(np.count_nonzero(~finite)),
+                   'backwards': int(np.count_nonzero(finite & ~mono))}
+        s = Series(t_ns=t[keep], values=self.values[keep], topic=self.topic,
+                   msgtype=self.msgtype, field=self.field, log_ns=self.log_ns[keep],
+                   path=self.path, frame_id=self.frame_id)
+        return s, removed
+
+
+# --------------------------------------------------------------------------------- reading
+def _typestore():
+    from rosbags.typesys import Stores, get_typestore
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def _bag_paths(path: str | Path) -> list[Path]:
+    p = Path(path)
+    if not p.exists():
+        raise BagError(f'bag {str(p)!r} does not exist (expected a rosbag2 directory, '
+                       f'a .mcap file or a ROS 1 .bag file)')
+    return [p]
+
+
+def open_reader(path: str | Path):
+    """Open ``path`` with rosbags' AnyReader; errors become :class:`BagError`.
+
+    Returns an opened ``AnyReader`` (caller closes it, or use it as a context manager).
+    """
+    from rosbags.highlevel import AnyReader
+
+    paths = _bag_paths(path)
+    try:
+        reader = AnyReader(paths, default_typestore=_typestore())
+        reader.open()
+    except Exception as exc:  # rosbags raises AnyReaderError, ReaderError, struct errors...
+        raise BagError(f'bag {str(path)!r} cannot be opened: {type(exc).__name__}: {exc} '
+                       '(malformed or truncated file, or not a bag)') from exc
+    return reader
+
+
+def _topics_present(reader) -> str:
+    items = sorted({(c.topic, c.msgtype) for c in reader.connections})
+    return ', '.join(f'{t} [{m}]' for t, m in items) or '(none)'
+
+
+def _decode_fast(raws: list[bytes], msgtype: str, ros1: bool, indices: Sequence[int]):
+    """Vectorised decode of equal-length messages. Returns (stamps_ns, {idx: values}, frame)
+    or None when the layout does not allow it (caller falls back)."""
+    n = len(raws)
+    length = len(raws[0])
+    if any(len(r) != length for r in raws):
+        return None
+    ndoubles = len(_LAYOUTS[msgtype])
+    buf = np.frombuffer(b''.join(raws), dtype=np.uint8).reshape(n, length)
+    if ros1:
+        # Header: seq u32, secs u32, nsecs u32, frame_id (u32 len + bytes, no NUL); no alignment
+        strlen = buf[:, 12:16].copy().view('<u4')[:, 0]
+        if np.any(strlen != strlen[0]):
+            return None
+        off = 16 + int(strlen[0])
+        sec = buf[:, 4:8].copy().view('<u4')[:, 0].astype(np.int64)
+        nsec = buf[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
+        frame = bytes(buf[0, 16:off]).decode('utf-8', 'replace')
+    else:
+        # CDR: 4-byte encapsulation (00 01 = little endian), sec i32, nanosec u32, frame_id
+        # (u32 len incl. NUL + bytes), doubles 8-aligned relative to the end of encapsulation
+        if np.any(buf[:, 1] != 1) or np.any(buf[:, 0] != 0):
+            return None
+        strlen = buf[:, 12:16].copy().view('<u4')[:, 0]
+        if np.any(strlen != strlen[0]):
+            return None
+        pos = 12 + int(strlen[0])
+        off = 4 + ((pos + 7) // 8) * 8
+        sec = buf[:, 4:8].copy().view('<i4')[:, 0].astype(np.int64)
+        nsec = buf[:, 8:12].copy().view('<u4')[:, 0].astype(np.int64)
+        frame = bytes(buf[0, 16:16 + max(int(strlen[0]) - 1, 0)]).decode('utf-8', 'replace')
+    if length < off + 8 * ndoubles:
+        return None
+    dbl = np.ascontiguousarray(buf[:, off:off + 8 * ndoubles]).view('<f8')
+    vals = {i: dbl[:, i].astype(np.float64) for i in indices}
+    return sec * 1_000_000_000 + nsec, vals, frame
+
+
+def _decode_slow(reader, raws: list[bytes], msgtype: str, fields: Sequence[str]):
+    stamps = np.empty(len(raws), dtype=np.int64)
+    vals = {f: np.empty(len(raws)) for f in fields}
+    frame = ''
+    for k, raw in enumerate(raws):
+        msg = reader.deserialize(raw, msgtype)
+        st = msg.header.stamp
+        stamps[k] = int(st.sec) * 1_000_000_000 + int(st.nanosec)
+        frame = msg.header.frame_id
+        for f in fields:
+            obj = msg
+            for part in f.replace('[', '.[').split('.'):
+                if part.startswith('['):
+                    obj = obj[int(part[1:-1])]
+                else:
+                    obj = getattr(obj, part)
+            vals[f][k] = float(obj)
+    return stamps, vals, frame
+
+
+def read_many(path: str | Path, requests: Iterable[tuple[str, str]]) -> list[Series]:
+    """Read several (topic, field) channels from one bag in one pass.
+
+    Args:
+        path: rosbag2 directory, ``.mcap`` file or ROS 1 ``.bag``.
+        requests: (topic, field) pairs, e.g. ``[('/floor/accel', 'accel.linear.x'),
+            ('/floor/accel', 'accel.linear.z')]``.
+
+    Returns:
+        One :class:`Series` per request, in request order.
+
+    Raises:
+        BagError: missing path, malformed/truncated file, topic absent (lists topics present
+            with their types), unsupported type or field.
+    """
+    requests = list(requests)
+    reader = open_reader(path)
+    try:
+        by_topic: dict[str, list] = {}
+        for c in reader.connections:
+            by_topic.setdefault(c.topic, []).append(c)
+        plan = []
+        for topic, fld in requests:
+            if topic not in by_topic:
+                raise BagError(f'bag {str(path)!r} has no topic {topic!r}; topics present: '
+                               f'{_topics_present(reader)}')
+            types = {normalize_msgtype(c.msgtype) for c in by_topic[topic]}
+            if len(types) != 1:
+                raise BagError(f'bag {str(path)!r} topic {topic!r} carries several types '
+                               f'{sorted(types)}; expected one')
+            mt = types.pop()
+            if mt not in _LAYOUTS:
+                raise BagError(f'bag {str(path)!r} topic {topic!r} has type {mt}, which is not '
+                               f'supported; expected one of {list(SUPPORTED_TYPES)}')
+            name, idx = resolve_field(mt, fld)
+            plan.append((topic, mt, name, idx))
+        topics = {p[0] for p in plan}
+        conns = [c for c in reader.connections if c.topic in topics]
+        raws: dict[str, list[bytes]] = {t: [] for t in topics}
+        logs: dict[str, list[int]] = {t: [] for t in topics}
+        try:
+            for conn, log_ns, raw in reader.messages(connections=conns):
+                raws[conn.topic].append(raw)
+                logs[conn.topic].append(log_ns)
+        except BagError:
+            raise
+        except Exception as exc:
+            raise BagError(f'bag {str(path)!r} could not be read to the end: '
+                           f'{type(exc).__name__}: {exc} (malformed or truncated file)') from exc
+        ros1 = not reader.is2
+        decoded: dict[str, tuple] = {}
+        for topic in topics:
+            entries = [p for p in plan if p[0] == topic]
+            mt = entries[0][1]
+            idxs = sorted({p[3] for p in entries})
+            rl = raws[topic]
+            res = None
+            if rl:
+                try:
+                    res = _decode_fast(rl, mt, ros1, idxs)
+                except Exception:  # noqa: BLE001 - any layout surprise -> exact slow path
+                    res = None
+            if res is not None:
+                stamps, byidx, frame = res
+                vals = {_LAYOUTS[mt][i]: v for i, v in byidx.items()}
+            elif rl:
+                try:
+                    stamps, vals, frame = _decode_slow(reader, rl, mt,
+                                                       [_LAYOUTS[mt][i] for i in idxs])
+                except Exception as exc:
+                    raise BagError(f'bag {str(path)!r} topic {topic!r}: message cannot be '
+                                   f'decoded as {mt}: {type(exc).__name__}: {exc}') from exc
+            else:
+                stamps, vals, frame = (np.zeros(0, np.int64),
+                                       {_LAYOUTS[mt][i]: np.zeros(0) for i in idxs}, '')
+            decoded[topic] = (stamps, vals, frame, np.asarray(logs[topic], dtype=np.int64))
+        out = []
+        for topic, mt, name, _idx in plan:
+            stamps, vals, frame, lg = decoded[topic]
+            out.append(Series(t_ns=stamps, values=vals[name], topic=topic, msgtype=mt,
+                              field=name, log_ns=lg, path=str(path), frame_id=frame))
+        return out
+    finally:
+        reader.close()
+
+
+def read_series(path: str | Path, topic: str, field: str = 'accel.linear.x') -> Series:
+    """Read one scalar field of one topic, stamped with the header stamps.
+
+    Args:
+        path: rosbag2 directory (MCAP or sqlite3), ``.mcap`` file or ROS 1 ``.bag``.
+        topic: e.g. ``'/floor/accel'``.
+        field: dotted field (see module docstring); default fore-and-aft acceleration
+            ``accel.linear.x`` (m/s^2, positive forward), an alias for Imu's
+            ``linear_acceleration.x``.
+
+    Returns:
+        :class:`Series` with every sample as recorded (bad ones counted, not dropped).
+
+    Raises:
+        BagError: see :func:`read_many`.
+    """
+    return read_many(path, [(topic, field)])[0]
+
+
+def read_metadata(path: str | Path) -> dict[str, Any]:
+    """The ``custom_data`` of a rosbag2 bag (values JSON-decoded where they parse), {} if none."""
+    from rosbags.rosbag2 import Reader
+
+    p = Path(path)
+    if not (p.is_dir() and (p / 'metadata.yaml').is_file()):
+        return {}
+    try:
+        with Reader(p) as r:
+            custom = getattr(getattr(r.storage, "metadata", None), "custom", None) or {}
+    except Exception as exc:
+        raise BagError(f'bag {str(p)!r}: metadata.yaml cannot be read: {exc}') from exc
+    out: dict[str, Any] = {}
+    for k, v in custom.items():
+        try:
+            out[k] = json.loads(v)
+        except (TypeError, ValueError):
+            out[k] = v
+    return out
+
+
+def bag_info(path: str | Path, gap_factor: float = 2.0) -> dict[str, Any]:
+    """Summary of a bag: per topic type, count, rate, duration and gaps (from log times).
+
+    Args:
+        path: rosbag2 directory, ``.mcap`` or ROS 1 ``.bag``.
+        gap_factor: a gap is an interval between consecutive messages longer than
+            ``gap_factor`` x the median interval.
+
+    Returns:
+        dict with ``path``, ``storage``, ``start_ns``, ``end_ns``, ``duration_s``,
+        ``message_count``, ``metadata`` (custom data) and ``topics``: list of dicts with
+        ``topic``, ``type``, ``count``, ``rate_hz`` (median), ``duration_s``, ``gaps``
+        (count), ``max_gap_s``.
+    """
+    reader = open_reader(path)
+    try:
+        logs: dict[str, list[int]] = {}
+        types: dict[str, set[str]] = {}
+        for c in reader.connections:
+            logs.setdefault(c.topic, [])
+            types.setdefault(c.topic, set()).add(c.msgtype)
+        try:
+            for conn, log_ns, _raw in reader.messages():
+                logs[conn.topic].append(log_ns)
+        except Exception as exc:
+            raise BagError(f'bag {str(path)!r} could not be read to the end: '
+                           f'{type(exc).__name__}: {exc} (malformed or truncated file)') from exc
+        storage = 'ros1' if not reader.is2 else None
+    finally:
+        reader.close()
+    p = Path(path)
+    if storage is None:
+        if p.is_dir():
+            files = [f.suffix for f in p.iterdir() if f.suffix in ('.mcap', '.db3', '.zstd')]
+            storage = 'mcap' if '.mcap' in files else 'sqlite3' if '.db3' in files else '?'
+        else:
+            storage = 'mcap' if p.suffix == '.mcap' else 'sqlite3' if p.suffix == '.db3' else '?'
+    topics = []
+    all_t = []
+    for topic in sorted(logs):
+        t = np.asarray(logs[topic], dtype=np.int64)
+        all_t.append(t)
+        d = np.diff(t)
+        med = float(np.median(d)) if d.size else math.nan
+        rate = 1e9 / med if d.size and med > 0 else math.nan
+        gaps = d[d > gap_factor * med] if d.size and med > 0 else np.zeros(0)
+        topics.append({
+            'topic': topic,
+            'type': ','.join(sorted(types[topic])),
+            'count': int(t.size),
+            'rate_hz': rate,
+            'duration_s': float(t[-1] - t[0]) * 1e-9 if t.size else 0.0,
+            'gaps': int(gaps.size),
+            'max_gap_s': float(d.max()) * 1e-9 if d.size else 0.0,
+        })
+    cat = np.concatenate(all_t) if all_t else np.zeros(0, np.int64)
+    start = int(cat.min()) if cat.size else 0
+    end = int(cat.max()) if cat.size else 0
+    return {
+        'path': str(path),
+        'storage': storage,
+        'start_ns': start,
+        'end_ns': end,
+        'duration_s': (end - start) * 1e-9,
+        'message_count': int(cat.size),
+        'metadata': read_metadata(path),
+        'topics': topics,
+    }
+
+
+# --------------------------------------------------------------------------------- writing
+def serialize_fixed(msgtype: str, t_ns: np.ndarray, doubles: np.ndarray,
+                    frame_id: str = '') -> np.ndarray:
+    """CDR (little endian) messages of a fixed-layout type, all at once.
+
+    Args:
+        msgtype: one of :data:`SUPPORTED_TYPES`.
+        t_ns: (N,) int64 header stamps, ns (>= 0).
+        doubles: (N, D) float64, all doubles of the layout in order (D = len of layout).
+        frame_id: header frame_id.
+
+    Returns:
+        (N, L) uint8 array, row k = serialised message k.
+    """
+    mt = normalize_msgtype(msgtype)
+    nd = len(_LAYOUTS[mt])
+    t_ns = np.asarray(t_ns, dtype=np.int64)
+    doubles = np.asarray(doubles, dtype='<f8')
+    n = t_ns.shape[0]
+    if doubles.shape != (n, nd):
+        raise SignalError(f'{mt}: expected doubles of shape ({n}, {nd}), got {doubles.shape}')
+    if n and t_ns.min() < 0:
+        raise SignalError(f'{mt}: header stamps must be >= 0 ns, got {int(t_ns.min())}')
+    fb = frame_id.encode('utf-8') + b'\x00'
+    pos = 12 + len(fb)
+    off = 4 + ((pos + 7) // 8) * 8
+    length = off + 8 * nd
+    buf = np.zeros((n, length), dtype=np.uint8)
+    buf[:, 1] = 1  # CDR_LE encapsulation
+    sec = t_ns // 1_000_000_000
+    if n and sec.max() > 2**31 - 1:
+        raise SignalError(f'{mt}: header stamp beyond int32 seconds ({int(sec.max())})')
+    buf[:, 4:8] = sec.astype('<i4').view(np.uint8).reshape(n, 4)
+    buf[:, 8:12] = (t_ns % 1_000_000_000).astype('<u4').view(np.uint8).reshape(n, 4)
+    buf[:, 12:16] = np.frombuffer(struct.pack('<I', len(fb)), np.uint8)
+    buf[:, 16:16 + len(fb)] = np.frombuffer(fb, np.uint8)
+    buf[:, off:] = np.ascontiguousarray(doubles).view(np.uint8).reshape(n, 8 * nd)
+    return buf
+
+
+def _doubles_for(msgtype: str, values: np.ndarray) -> np.ndarray:
+    mt = normalize_msgtype(msgtype)
+    layout = _LAYOUTS[mt]
+    v = np.asarray(values, dtype=np.float64)
+    if v.ndim == 1:
+        v = np.column_stack([v, np.zeros_like(v), np.zeros_like(v)])
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise SignalError(f'{mt}: values must be (N,) or (N, 3), got shape {v.shape}')
+    out = np.zeros((v.shape[0], len(layout)))
+    start = layout.index(_WRITE_VECTOR[mt] + '.x')
+    out[:, start:start + 3] = v
+    if mt == IMU:
+        out[:, layout.index('orientation.w')] = 1.0
+        # REP 145: covariance[0] = -1 marks orientation / angular velocity as not provided
+        out[:, layout.index('orientation_covariance[0]')] = -1.0
+        out[:, layout.index('angular_velocity_covariance[0]')] = -1.0
+    return out
+
+
+def write_bag(path: str | Path,
+              channels: Mapping[str, tuple[str, np.ndarray, np.ndarray]],
+              metadata: Mapping[str, Any] | None = None,
+              *, frame_id: str = 'floor', compress: bool = True) -> Path:
+    """Write a rosbag2 directory (version 9, MCAP storage, zstd chunk compression).
+
+    Args:
+        path: directory to create; must not exist.
+        channels: topic -> (msgtype, t_ns, values). ``t_ns`` (N,) int64 header stamps, also used
+            as log times; ``values`` (N,) (x only) or (N, 3) (x, y, z) in SI units, written to
+            ``accel.linear`` (AccelStamped), ``linear_acceleration`` (Imu), ``vector``
+            (Vector3Stamped) or ``force`` (WrenchStamped).
+        metadata: stored as rosbag2 ``custom_data`` in ``metadata.yaml`` (non-string values
+            JSON-encoded); :func:`read_metadata` / ``seat-twin bag info`` show it.
+        frame_id: header frame_id of every message.
+        compress: zstd-compress MCAP chunks (``CompressionMode.STORAGE``).
+
+    Returns:
+        ``Path(path)``.
+
+    Raises:
+        BagError: path exists or writing fails; SignalError: bad arrays.
+    """
+    from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+
+    p = Path(path)
+    if p.exists():
+        raise BagError(f'bag {str(p)!r} exists already; expected a new path (not overwriting)')
+    prepared = []
+    for topic, (msgtype, t_ns, values) in channels.items():
+        mt = normalize_msgtype(msgtype)
+        if mt not in _LAYOUTS:
+            raise BagError(f'write_bag: topic {topic!r} type {msgtype!r} not supported; '
+                           f'expected one of {list(SUPPORTED_TYPES)}')
+        t = np.asarray(t_ns, dtype=np.int64)
+        buf = serialize_fixed(mt, t, _doubles_for(mt, values), frame_id)
+        if buf.shape[0] != t.shape[0]:
+            raise SignalError(f'write_bag: topic {topic!r}: {t.shape[0]} stamps, '
+                              f'{buf.shape[0]} values')
+        prepared.append((topic, mt, t, buf))
+    store = _typestore()
+    writer = Writer(p, version=9, storage_plugin=StoragePlugin.MCAP)
+    if compress:
+        writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+    for k, v in (metadata or {}).items():
+        writer.set_custom_data(str(k), v if isinstance(v, str) else json.dumps(v))
+    try:
+        with writer:
+            conns = [(writer.add_connection(topic, mt, typestore=store), t, buf)
+                     for topic, mt, t, buf in prepared]
+            # interleave all channels in log-time order
+            events = []
+            for ci, (_c, t, _b) in enumerate(conns):
+                events.append(np.column_stack([t, np.full(t.shape, ci), np.arange(t.size)]))
+            if events:
+                ev = np.concatenate(events)
+                ev = ev[np.lexsort((ev[:, 1], ev[:, 0]))]
+                mvs = [memoryview(b.tobytes()) for _c, _t, b in conns]
+                lens = [b.shape[1] for _c, _t, b in conns]
+                cobj = [c for c, _t, _b in conns]
+                write = writer.write
+                for tt, ci, k in ev.tolist():
+                    L = lens[ci]
+                    write(cobj[ci], tt, mvs[ci][k * L:(k + 1) * L])
+    except Exception as exc:
+        if isinstance(exc, (BagError, SignalError)):
+            raise
+        raise BagError(f'bag {str(p)!r} could not be written: {type(exc).__name__}: {exc}') from exc
+    return p
+
+
+def write_series(path: str | Path, topic: str, msgtype: str, t_ns: np.ndarray,
+                 values: np.ndarray, metadata: Mapping[str, Any] | None = None) -> Path:
+    """Convenience: :func:`write_bag` with one channel."""
+    return write_bag(path, {topic: (msgtype, t_ns, values)}, metadata)
+
+
+__all__ = [
+    'ACCEL_STAMPED', 'IMU', 'VECTOR3_STAMPED', 'WRENCH_STAMPED', 'SUPPORTED_TYPES',
+    'Series', 'read_series', 'read_many', 'read_metadata', 'bag_info', 'open_reader',
+    'write_bag', 'write_series', 'serialize_fixed', 'resolve_field', 'normalize_msgtype',
+]
