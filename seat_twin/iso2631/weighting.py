@@ -1,0 +1,413 @@
+"""Frequency weightings of ISO 2631-1:1997 Annex A: analogue definition and digital realisation.
+
+Analogue definition (ISO 2631-1:1997 Annex A, eqs. (A.1)-(A.5)), with ``s = j 2 pi f`` and
+``w_i = 2 pi f_i``::
+
+    band-limiting high-pass   H_h(s) = s^2 / (s^2 + sqrt(2) w1 s + w1^2)
+    band-limiting low-pass    H_l(s) = w2^2 / (s^2 + sqrt(2) w2 s + w2^2)
+    a-v transition            H_t(s) = (1 + s/w3) / (1 + s/(Q4 w4) + s^2/w4^2)
+    upward step               H_s(s) = (w5/w6)^2 (1 + s/(Q5 w5) + s^2/w5^2)
+                                                 / (1 + s/(Q6 w6) + s^2/w6^2)
+    weighting                 W(s)   = K H_h H_l H_t H_s
+
+A frequency given as ``inf`` removes its term (``f3 = inf``: numerator of H_t is 1;
+``f4 = inf``: no H_t; ``f5 = f6 = inf``: no H_s). The parameters (Table A.2 of ISO 2631-1, and
+ISO 2631-4 for Wb) are data: ``seat_twin/iso2631/data/weighting_parameters.csv``.
+
+Digital realisation (:func:`digital_sos`), second-order sections for ``scipy.signal.sosfilt``:
+
+1. each analogue section is mapped by the bilinear transform with its corner pre-warped
+   (``scipy.signal.bilinear`` at ``fs' = pi f0 / tan(pi f0 / fs)``, so the section's natural
+   frequency ``f0`` -- f1, f2, f4 or f6 -- maps exactly; ``f0`` is clipped at 0.4 fs);
+2. the frequency warping that remains above ~20 Hz (the 1/f slope of the a-v transition is
+   compressed towards Nyquist: -5.8 % at 80 Hz for Wd at fs = 500 Hz, -1.4 % at 1 kHz) is
+   removed by a linear-phase FIR equaliser appended as extra section(s): magnitude
+   ``E(f) = 1 + sum_k 2 c_k (1 - cos(2 pi k f / fs))``, k = 1..m, so ``E(0) = 1`` exactly; the
+   ``c_k`` are the linear least-squares fit of |analogue| / |bilinear| (relative error) over
+   0 < f <= min(90 Hz, 0.35 fs). m = 1 (3 taps ``[-c, 1 + 2c, -c]``, one section) when that
+   leaves <= 0.5 % on the fit grid, else m = 2 (5 taps, two sections).
+
+The equaliser delays the output by exactly m samples (:func:`digital_delay_samples`), a pure
+delay that leaves rms, running rms, MTVV, VDV, crest factor and SEAT unchanged. Filtering is
+``scipy.signal.sosfilt``; nothing is hand-rolled.
+
+Measured error, max over 0.5-80 Hz (400 log-spaced points) of ``| |H_d| / |H_a| - 1 |``, and
+of the phase difference after removing the delay; ``python -m seat_twin.iso2631.weighting``::
+
+    fs [Hz]   Wk, Wd, Wc, We, Wb      Wj          Wf 0.5-80 Hz   Wf 0.02-4 Hz
+    200       30 %    (22 deg)        10 %        78 %           0.67 %
+    300       1.55 %  (17 deg)        1.03 %      5.6 %          0.15 %
+    500       0.45 %  (5.3 deg)       0.43 %      0.24 %         0.004 %
+    1000      0.15 %  (1.2 deg)       0.13 %      0.13 %         0.002 %
+
+Plain pre-warped bilinear (``equalise=False``): Wd 5.8 % at 500 Hz, 1.4 % at 1 kHz. At
+fs = 200 Hz, 80 Hz is 0.8 of Nyquist: this design is within 1.9 % only up to 63 Hz there
+(30 % at 80 Hz); use fs >= 300 Hz for 2 % up to 80 Hz. Wf above 4 Hz is below 1e-4 of its
+peak (1e-9 at 80 Hz), so its relative error there has no practical weight.
+
+References: ISO 2631-1:1997 clause 6.4 and Annex A; ISO 2631-4:2001 Annex A (Wb).
+"""
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from seat_twin.errors import ParameterError, SignalError
+
+DATA_FILE = Path(__file__).resolve().parent / 'data' / 'weighting_parameters.csv'
+
+_PREWARP_MAX_FRACTION_OF_FS = 0.4
+_EQUALISER_MAX_FRACTION_OF_FS = 0.35
+_EQUALISER_BAND_HI_HZ = 90.0
+_EQUALISER_TARGET_ERROR = 0.005
+
+
+@dataclass(frozen=True)
+class WeightingParameters:
+    """Parameters of one frequency weighting (ISO 2631-1:1997 Table A.2).
+
+    Frequencies in Hz (``math.inf`` = term absent), Q factors and ``gain`` K dimensionless;
+    ``band_lo_hz``-``band_hi_hz`` is the range the weighting is applied over (clause 6.4.1).
+    """
+
+    name: str
+    f1_hz: float
+    f2_hz: float
+    f3_hz: float
+    f4_hz: float
+    q4: float
+    f5_hz: float
+    q5: float
+    f6_hz: float
+    q6: float
+    gain: float
+    band_lo_hz: float
+    band_hi_hz: float
+
+    @property
+    def min_fs_hz(self) -> float:
+        """Lowest sample rate, Hz, the digital filter accepts: twice the low-pass corner f2."""
+        return 2.0 * self.f2_hz
+
+
+def _float(text: str) -> float:
+    text = text.strip()
+    return math.nan if text == '' else float(text)
+
+
+@lru_cache(maxsize=1)
+def _load_table() -> dict[str, WeightingParameters]:
+    rows = [line for line in DATA_FILE.read_text().splitlines()
+            if line.strip() and not line.lstrip().startswith('#')]
+    table = {}
+    for row in csv.DictReader(rows):
+        params = WeightingParameters(
+            name=row['weighting'], f1_hz=_float(row['f1']), f2_hz=_float(row['f2']),
+            f3_hz=_float(row['f3']), f4_hz=_float(row['f4']), q4=_float(row['Q4']),
+            f5_hz=_float(row['f5']), q5=_float(row['Q5']), f6_hz=_float(row['f6']),
+            q6=_float(row['Q6']), gain=_float(row['K']),
+            band_lo_hz=_float(row['band_lo_hz']), band_hi_hz=_float(row['band_hi_hz']))
+        table[params.name] = params
+    return table
+
+
+def weighting_names() -> tuple[str, ...]:
+    """Names of the available weightings, in the order of the data file."""
+    return tuple(_load_table())
+
+
+def weighting_parameters(name: str) -> WeightingParameters:
+    """Parameters of weighting ``name`` (case-insensitive, e.g. ``'Wd'`` or ``'wd'``).
+
+    Raises:
+        ParameterError: unknown name (the message lists the known ones).
+    """
+    table = _load_table()
+    for key, params in table.items():
+        if isinstance(name, str) and key.lower() == name.strip().lower():
+            return params
+    raise ParameterError(f'frequency weighting {name!r} is unknown; expected one of '
+                         f'{", ".join(table)} (ISO 2631-1 Annex A, ISO 2631-4 for Wb)')
+
+
+def analog_sections(name: str) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The analogue weighting as a cascade of second-order sections in s (rad/s).
+
+    Returns:
+        list of ``(b, a)``, polynomial coefficients in s, highest power first, each of length 3;
+        the gain K is folded into the first section. Product of all sections = W(s).
+    """
+    p = weighting_parameters(name)
+    w = lambda f_hz: 2.0 * math.pi * f_hz  # noqa: E731 - rad/s
+    sections = [
+        (np.array([1.0, 0.0, 0.0]), np.array([1.0, math.sqrt(2.0) * w(p.f1_hz), w(p.f1_hz) ** 2])),
+        (np.array([0.0, 0.0, w(p.f2_hz) ** 2]),
+         np.array([1.0, math.sqrt(2.0) * w(p.f2_hz), w(p.f2_hz) ** 2])),
+    ]
+    if math.isfinite(p.f4_hz):
+        zero = 1.0 / w(p.f3_hz) if math.isfinite(p.f3_hz) else 0.0
+        sections.append((np.array([0.0, zero, 1.0]),
+                         np.array([1.0 / w(p.f4_hz) ** 2, 1.0 / (p.q4 * w(p.f4_hz)), 1.0])))
+    if math.isfinite(p.f5_hz) and math.isfinite(p.f6_hz):
+        step = (p.f5_hz / p.f6_hz) ** 2
+        sections.append((step * np.array([1.0 / w(p.f5_hz) ** 2, 1.0 / (p.q5 * w(p.f5_hz)), 1.0]),
+                         np.array([1.0 / w(p.f6_hz) ** 2, 1.0 / (p.q6 * w(p.f6_hz)), 1.0])))
+    b0, a0 = sections[0]
+    sections[0] = (b0 * p.gain, a0)
+    return sections
+
+
+def _section_natural_frequency_hz(a: np.ndarray) -> float:
+    """Undamped natural frequency, Hz, of a denominator ``a2 s^2 + a1 s + a0``."""
+    return math.sqrt(a[2] / a[0]) / (2.0 * math.pi)
+
+
+def analog_response(name: str, freq_hz) -> np.ndarray:
+    """Complex analogue weighting W(j 2 pi f) of ISO 2631-1 Annex A (dimensionless).
+
+    Args:
+        name: weighting name (see :func:`weighting_names`).
+        freq_hz: frequency or array of frequencies, Hz (any shape, >= 0).
+
+    Returns:
+        complex ndarray of the shape of ``freq_hz``; ``abs()`` gives the weighting factor of
+        ISO 2631-1 Tables 3 and 4.
+    """
+    f = np.asarray(freq_hz, dtype=np.float64)
+    s = 2j * np.pi * f
+    out = np.ones(f.shape, dtype=np.complex128)
+    for b, a in analog_sections(name):
+        out *= np.polyval(b, s) / np.polyval(a, s)
+    return out
+
+
+def check_sample_rate(name: str, fs_hz: float) -> float:
+    """Return ``fs_hz`` as float if the digital weighting ``name`` can run at it.
+
+    Raises:
+        SignalError: fs not finite and positive, or below :attr:`WeightingParameters.min_fs_hz`.
+    """
+    p = weighting_parameters(name)
+    try:
+        fs = float(fs_hz)
+    except (TypeError, ValueError) as exc:
+        raise SignalError(f'sample rate fs_hz={fs_hz!r} for weighting {p.name}: expected a '
+                          'number in Hz') from exc
+    if not math.isfinite(fs) or fs <= 0:
+        raise SignalError(f'sample rate fs_hz={fs!r} for weighting {p.name}: expected a finite '
+                          'positive number in Hz')
+    if fs < p.min_fs_hz:
+        raise SignalError(f'sample rate {fs:g} Hz is too low for weighting {p.name}: it needs '
+                          f'fs >= {p.min_fs_hz:g} Hz (Nyquist at or above its band-limiting '
+                          f'corner f2 = {p.f2_hz:g} Hz); resample or record faster')
+    return fs
+
+
+def _equaliser_taps(sos: np.ndarray, p: WeightingParameters, fs_hz: float,
+                    half_length: int) -> tuple[np.ndarray, float]:
+    """Fit the symmetric FIR equaliser with ``half_length`` free coefficients.
+
+    Magnitude ``E(f) = 1 + sum_k 2 c_k (1 - cos(2 pi k f / fs))`` (so E(0) = 1 exactly), fitted
+    by linear least squares to the ratio |analogue| / |bilinear| on the relative error over
+    0 < f <= min(90 Hz, 0.35 fs). Returns (taps, max relative error left on the fit grid).
+    """
+    from scipy import signal
+
+    f_top = min(_EQUALISER_BAND_HI_HZ, _EQUALISER_MAX_FRACTION_OF_FS * fs_hz)
+    f = np.linspace(0.0, f_top, 801)[1:]
+    _, h_bilinear = signal.sosfreqz(sos, worN=f, fs=fs_hz)
+    ratio = np.abs(analog_response(p.name, f)) / np.abs(h_bilinear)
+    k = np.arange(1, half_length + 1)
+    basis = 2.0 * (1.0 - np.cos(2.0 * np.pi * np.outer(f, k) / fs_hz))
+    # minimise sum(((1 + basis c) / ratio - 1)^2): linear in c
+    c, *_ = np.linalg.lstsq(basis / ratio[:, None], 1.0 - 1.0 / ratio, rcond=None)
+    residual = float(np.max(np.abs((1.0 + basis @ c) / ratio - 1.0)))
+    taps = np.concatenate([-c[::-1], [1.0 + 2.0 * np.sum(c)], -c])
+    return taps, residual
+
+
+def _equaliser_sections(sos: np.ndarray, p: WeightingParameters,
+                        fs_hz: float) -> tuple[np.ndarray, int]:
+    """Equaliser as second-order sections, and its delay in samples.
+
+    3 taps (one section, delay 1), or 5 taps (two sections, delay 2) when 3 taps leave more
+    than 0.5 % on the fit grid (only Wf, whose 1/f^4 slope warps most, below ~1 kHz).
+    """
+    from scipy import signal
+
+    taps, residual = _equaliser_taps(sos, p, fs_hz, 1)
+    if residual <= _EQUALISER_TARGET_ERROR:
+        return np.array([[taps[0], taps[1], taps[2], 1.0, 0.0, 0.0]]), 1
+    taps, _ = _equaliser_taps(sos, p, fs_hz, 2)
+    return signal.tf2sos(taps, np.r_[1.0, np.zeros(taps.size - 1)]), 2
+
+
+def digital_delay_samples(name: str, fs_hz: float, *, equalise: bool = True) -> int:
+    """Pure delay, in samples, of :func:`digital_sos` relative to the analogue weighting.
+
+    The linear-phase equaliser of (2 m + 1) taps delays by m samples: 1 for every weighting
+    except Wf below ~1 kHz (2); 0 without the equaliser. The delay changes no metric (rms,
+    MTVV, VDV, crest factor, SEAT).
+    """
+    p = weighting_parameters(name)
+    return _digital_sos_cached(p.name, check_sample_rate(p.name, fs_hz), bool(equalise))[1]
+
+
+@lru_cache(maxsize=64)
+def _digital_sos_cached(name: str, fs_hz: float, equalise: bool) -> tuple[np.ndarray, int]:
+    from scipy import signal
+
+    p = weighting_parameters(name)
+    sos = []
+    for b, a in analog_sections(name):
+        f0 = min(_section_natural_frequency_hz(a), _PREWARP_MAX_FRACTION_OF_FS * fs_hz)
+        fs_prewarped = math.pi * f0 / math.tan(math.pi * f0 / fs_hz)
+        bz, az = signal.bilinear(b, a, fs=fs_prewarped)
+        sos.append(np.concatenate([bz, az]) / az[0])
+    sos = np.array(sos)
+    delay = 0
+    if equalise:
+        eq_sections, delay = _equaliser_sections(sos, p, fs_hz)
+        sos = np.vstack([sos, eq_sections])
+    sos.setflags(write=False)
+    return sos, delay
+
+
+def digital_sos(name: str, fs_hz: float, *, equalise: bool = True) -> np.ndarray:
+    """Second-order sections of the digital weighting at sample rate ``fs_hz``.
+
+    Args:
+        name: weighting name (see :func:`weighting_names`).
+        fs_hz: sample rate, Hz, >= twice the weighting's f2 (200 Hz for all but Wf).
+        equalise: append the 3-tap equaliser section (module docstring); False gives the plain
+            pre-warped bilinear design (for comparison).
+
+    Returns:
+        (n_sections, 6) float64 array for ``scipy.signal.sosfilt`` (a fresh writable copy).
+
+    Raises:
+        ParameterError: unknown weighting. SignalError: sample rate too low or not finite.
+    """
+    p = weighting_parameters(name)
+    fs = check_sample_rate(p.name, fs_hz)
+    return np.array(_digital_sos_cached(p.name, fs, bool(equalise))[0])
+
+
+def digital_response(name: str, freq_hz, fs_hz: float, *, equalise: bool = True) -> np.ndarray:
+    """Complex response of :func:`digital_sos` at ``freq_hz`` (Hz), including its delay."""
+    from scipy import signal
+
+    f = np.asarray(freq_hz, dtype=np.float64)
+    _, h = signal.sosfreqz(digital_sos(name, fs_hz, equalise=equalise), worN=f.ravel(), fs=fs_hz)
+    return h.reshape(f.shape)
+
+
+def digital_error(name: str, fs_hz: float, f_lo_hz: float = 0.5, f_hi_hz: float = 80.0,
+                  n_points: int = 400, *, equalise: bool = True) -> dict[str, float]:
+    """Largest deviation of the digital weighting from the analogue one over a band.
+
+    Returns:
+        ``{'max_rel_magnitude_error': ..., 'max_phase_error_deg': ...}``: max over
+        ``n_points`` log-spaced frequencies of ``| |H_d| / |H_a| - 1 |`` and of the phase
+        difference after removing the :func:`digital_delay_samples` delay (degrees).
+    """
+    f = np.geomspace(f_lo_hz, min(f_hi_hz, 0.5 * fs_hz), n_points)
+    h_a = analog_response(name, f)
+    h_d = digital_response(name, f, fs_hz, equalise=equalise)
+    delay = digital_delay_samples(name, fs_hz, equalise=equalise)
+    phase = np.angle(h_d / h_a * np.exp(2j * np.pi * f / fs_hz * delay))
+    return {'max_rel_magnitude_error': float(np.max(np.abs(np.abs(h_d) / np.abs(h_a) - 1.0))),
+            'max_phase_error_deg': float(np.degrees(np.max(np.abs(phase))))}
+
+
+class WeightingFilter:
+    """Streaming digital weighting: ``process`` chunks of any size, state carried across.
+
+    Feeding a record in chunks gives the same output as one call on the whole record (both
+    start from rest). Input and output in the same unit (m/s^2 for acceleration).
+
+    Args:
+        name: weighting name (see :func:`weighting_names`).
+        fs_hz: sample rate, Hz.
+
+    Raises:
+        ParameterError: unknown weighting. SignalError: sample rate too low.
+    """
+
+    def __init__(self, name: str, fs_hz: float) -> None:
+        self.params = weighting_parameters(name)
+        self.name = self.params.name
+        self.fs_hz = check_sample_rate(self.name, fs_hz)
+        self.sos = digital_sos(self.name, self.fs_hz)
+        self._zi = np.zeros((self.sos.shape[0], 2))
+        self.n_samples = 0
+
+    def reset(self) -> None:
+        """Return to rest (zero state), as at construction."""
+        self._zi[:] = 0.0
+        self.n_samples = 0
+
+    def process(self, chunk) -> np.ndarray:
+        """Weight one chunk (1-D, any length incl. 0) and return the weighted samples.
+
+        Raises:
+            SignalError: non-finite samples (the state is left untouched).
+        """
+        from scipy import signal
+
+        from seat_twin.iso2631.metrics import check_signal
+
+        x = check_signal(chunk, f'{self.name} filter input', allow_empty=True)
+        if x.size == 0:
+            return x.copy()
+        y, self._zi = signal.sosfilt(self.sos, x, zi=self._zi)
+        self.n_samples += x.size
+        return y
+
+
+def apply_weighting(signal_values, fs_hz: float, name: str) -> np.ndarray:
+    """Frequency-weight a whole record (filter starting from rest).
+
+    Args:
+        signal_values: (N,) samples, e.g. acceleration in m/s^2.
+        fs_hz: sample rate, Hz.
+        name: weighting name (see :func:`weighting_names`).
+
+    Returns:
+        (N,) weighted samples, same unit.
+
+    Raises:
+        SignalError: empty record, non-finite samples, sample rate too low.
+        ParameterError: unknown weighting.
+    """
+    from seat_twin.iso2631.metrics import check_signal
+
+    x = check_signal(signal_values, 'signal')
+    return WeightingFilter(name, fs_hz).process(x)
+
+
+def _print_error_table() -> None:  # pragma: no cover - documentation helper
+    rates = (200.0, 300.0, 500.0, 1000.0)
+    print('max |digital|/|analogue| - 1 over 0.5-80 Hz (and phase, deg, delay removed)')
+    for name in weighting_names():
+        cells = []
+        for fs in rates:
+            e = digital_error(name, fs)
+            cells.append(f'{fs:5.0f} Hz {100 * e["max_rel_magnitude_error"]:7.3f} % '
+                         f'{e["max_phase_error_deg"]:5.2f} deg')
+        print(f'{name}: ' + ' | '.join(cells))
+    for fs in rates:
+        e = digital_error('Wf', fs, 0.02, 4.0)
+        print(f'Wf over 0.02-4 Hz at {fs:g} Hz: {100 * e["max_rel_magnitude_error"]:.4f} %')
+    for fs in (500.0, 1000.0):
+        e = digital_error('Wd', fs, equalise=False)
+        print(f'Wd without equaliser at {fs:g} Hz: {100 * e["max_rel_magnitude_error"]:.3f} %')
+
+
+if __name__ == '__main__':  # pragma: no cover
+    _print_error_table()
