@@ -1,0 +1,751 @@
+"""Nonlinear time-domain stepper of the man/seat model (§4.4–4.5): stick–slip friction, end stops.
+
+The equations are those of :mod:`seat_twin.model.structure` (eqs. (1), (2), (4)–(6) in
+floor-relative coordinates, postures as constraints), with the §4.4 suspension nonlinearities:
+
+    M0 z̈0 = −M0 a_f + F_spring + F_damper + F_friction + F_end_stop + G
+    Mb ÿ  = Tbᵀ Q − inertial · a_f,        Q = [−G, −K_rot θ − C2 θ̇]
+    G     = K1 φ(d) + K3' d + (C1 + C3') ḋ,  d = z1 − z0,  φ(d) = d / sqrt(1 + s d²)
+
+Forces on the suspension's mobile part, + forward (x positive forward, SI units):
+
+- spring ``F_spring = −Ks z0``;
+- damper ``F_damper = −Cs (1 + a·sgn ż0) ż0`` (``suspension.damping_asymmetry`` a);
+- slide friction (Coulomb, true stick–slip, no smoothing): while slipping
+  ``F_friction = −F_f sgn ż0`` with ``F_f = params.friction_force`` (μ g (M0 + body mass)).
+  While stuck ż0 ≡ 0 exactly and the friction force is the holding force ``−D`` with
+  ``D = −M0 a_f − Ks z0 + F_end_stop + G`` (everything else acting on the mobile part, at
+  ż0 = 0). Breakaway when |D| exceeds F_f, in the direction of D; when ż0 crosses 0 while
+  slipping the slide sticks if |D| ≤ F_f there, else it reverses;
+- end-stop buffers beyond ±stroke: ``F_end_stop = −(k_b (z0 ∓ stroke) + c_b ż0)`` while in
+  contact, where contact means penetration > 0 AND a compressive (never pulling) force; with
+  c_b > 0 the buffer releases when that force falls to 0 (possibly before the penetration
+  does); ``end_stop_contact`` is +1 at the forward stop, −1 at the rear one;
+- ``suspension.locked``: z0 ≡ 0 and all suspension forces are reported as 0 (the lock carries
+  the load; ``stuck`` is False).
+
+Outputs (per input sample, at the sample instants): absolute accelerations
+``seat_accel = z̈0 + a_f``, ``lower_body_accel = z̈1 + a_f``, ``upper_body_accel = z̈1 + L θ̈ + a_f``
+(upper-body centre of gravity), travel z0 and its velocity, the four suspension forces above,
+``seat_pan_force = −(K1 φ(d) + C1 ḋ)`` and ``backrest_force = −(K3' d + C3' ḋ)`` (force of the
+seat on the body, + forward), ``stuck`` and ``end_stop_contact``.
+
+Numerical method
+----------------
+Floor acceleration is a first-order hold: linear between consecutive samples (the state carries
+the previous sample, so feeding a record in chunks of any size gives bit-identical output). A
+numba kernel integrates each sample interval with classical RK4 in ``ceil(1 ms · fs)``
+sub-steps (h ≤ 1 ms). Each mode (stuck / slipping forward / backward, end-stop contact) is
+smooth; a mode's guard functions are checked at the end of every (sub-)step and, when one has
+crossed, its zero is located on the step's cubic Hermite interpolant by bisection (to ~1e-16
+of a sample), the step is re-integrated from its start to the event, the mode is switched and
+the rest of the step is integrated in the new mode. Energies are quadrature states of the same
+RK4 scheme, so the balance closes to the integration error (a few 1e-9 relative).
+
+Energy bookkeeping (``TwinStepper.energy``, cumulative J since reset) in the floor frame:
+``input_work`` = ∫ −a_f (M0 ż0 + inertialᵀ ẏ) dt (work of the floor's inertial forces);
+dissipated ``damper`` (∫ Cs(1 ± a) ż0²), ``friction`` (∫ F_f |ż0|), ``end_stop`` (buffer
+damping, plus the elastic energy of a buffer that releases before the penetration is gone),
+``body_damping`` (C1, C3, C2); ``stored`` = relative kinetic + springs (Ks, K1 φ, K3, K_rot) +
+buffers ½ k_b penetration²; ``parameter_work`` = jumps of the stored energy caused by
+:meth:`TwinStepper.set_params`. Balance: input_work + parameter_work = damper + friction +
+end_stop + body_damping + stored (``residual`` is the difference).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+from typing import Any, Mapping
+
+import numpy as np
+from numba import njit
+
+from seat_twin.errors import ParameterError, SignalError
+from seat_twin.model.params import TwinParams
+from seat_twin.model.structure import body_structure
+
+FS_MIN_HZ = 200.0
+FS_MAX_HZ = 5000.0
+MAX_SUBSTEP_S = 1e-3   # RK4 sub-step bound [s]
+_MAX_EVENTS = 16       # mode switches handled inside one sub-step (more: accepted as is)
+_BISECT_ITERS = 56     # bisection halvings of a (sub-)step when locating an event
+
+# --- flat parameter vector P (float64) -----------------------------------------------------
+(_M0, _KS, _CS, _ASYM, _FF, _STROKE, _KB, _CB, _LOCKED, _ESON,
+ _K1, _K3, _CC, _C1, _C3, _SOFT, _KROT, _CROT, _L,
+ _TB00, _TB01, _TB10, _TB11,
+ _MI00, _MI01, _MI10, _MI11,
+ _IN0, _IN1,
+ _MB00, _MB01, _MB10, _MB11) = range(33)
+_NP = 33
+
+# --- persistent state vector S (float64) ---------------------------------------------------
+# S[0:11] = integrated state x: z0, ż0, y0, y1, ẏ0, ẏ1, then the cumulative energies
+_NX = 11
+_X_EIN, _X_EDAMP, _X_EFRIC, _X_EES, _X_EBODY = 6, 7, 8, 9, 10
+_S_APREV, _S_STARTED, _S_STUCK, _S_SIGN, _S_ES, _S_RECHECK, _S_PWORK = 11, 12, 13, 14, 15, 16, 17
+_NS = 18
+
+# --- output rows ---------------------------------------------------------------------------
+_OUT_FIELDS = ('seat_accel', 'lower_body_accel', 'upper_body_accel', 'travel',
+               'travel_velocity', 'spring_force', 'damper_force', 'friction_force',
+               'end_stop_force', 'seat_pan_force', 'backrest_force')
+_NOUT = len(_OUT_FIELDS)
+_NW = 12  # workspace rows
+
+
+# =========================================================================================
+# numba kernel
+# =========================================================================================
+@njit(cache=True)
+def _af(th, a0, a1):
+    """Floor acceleration [m/s²] at fraction ``th`` ∈ [0, 1] of the sample interval (FOH)."""
+    if th == 0.0:
+        return a0
+    if th == 1.0:
+        return a1
+    return a0 + (a1 - a0) * th
+
+
+@njit(cache=True)
+def _connector(x, P):
+    """Body kinematics and connector tension: (G, d, ḋ, φ(d), θ, θ̇)."""
+    y0 = x[2]
+    y1 = x[3]
+    w0 = x[4]
+    w1 = x[5]
+    z1 = P[_TB00] * y0 + P[_TB01] * y1
+    th = P[_TB10] * y0 + P[_TB11] * y1
+    z1d = P[_TB00] * w0 + P[_TB01] * w1
+    thd = P[_TB10] * w0 + P[_TB11] * w1
+    d = z1 - x[0]
+    dd = z1d - x[1]
+    phi = d
+    soft = P[_SOFT]
+    if soft > 0.0:
+        phi = d / math.sqrt(1.0 + soft * d * d)
+    g = P[_K1] * phi + P[_K3] * d + P[_CC] * dd
+    return g, d, dd, phi, th, thd
+
+
+@njit(cache=True)
+def _holding(x, af, P, es):
+    """D [N]: net force on the mobile part other than friction, at ż0 = 0 (uses x[0] only
+    for the seat; x[1] must be 0)."""
+    g = _connector(x, P)[0]
+    dh = g - P[_M0] * af - P[_KS] * x[0]
+    if es != 0:
+        dh -= P[_KB] * (x[0] - es * P[_STROKE])
+    return dh
+
+
+@njit(cache=True)
+def _rhs(x, af, P, stuck, s, es, dx):
+    """dx/dt of the augmented state (motion + energy quadratures) in mode (stuck, s, es)."""
+    g, d, dd, phi, th, thd = _connector(x, P)
+    w0 = x[4]
+    w1 = x[5]
+    qt = -P[_KROT] * th - P[_CROT] * thd
+    i0 = P[_IN0]
+    i1 = P[_IN1]
+    # Tbᵀ Q − inertial a_f, Q = [−G, −K_rot θ − C2 θ̇]
+    g0 = -P[_TB00] * g + P[_TB10] * qt - i0 * af
+    g1 = -P[_TB01] * g + P[_TB11] * qt - i1 * af
+    dx[2] = w0
+    dx[3] = w1
+    dx[4] = P[_MI00] * g0 + P[_MI01] * g1
+    dx[5] = P[_MI10] * g0 + P[_MI11] * g1
+    pin = -af * (i0 * w0 + i1 * w1)
+    pbody = P[_CC] * dd * dd + P[_CROT] * thd * thd
+    if stuck != 0 or P[_LOCKED] != 0.0:
+        dx[0] = 0.0
+        dx[1] = 0.0
+        pd = 0.0
+        pf = 0.0
+        pe = 0.0
+    else:
+        z0 = x[0]
+        v0 = x[1]
+        m0 = P[_M0]
+        cd = P[_CS] * (1.0 + P[_ASYM] * s)
+        ff = P[_FF]
+        f = g - P[_KS] * z0 - cd * v0 - ff * s
+        pe = 0.0
+        if es != 0:
+            f -= P[_KB] * (z0 - es * P[_STROKE]) + P[_CB] * v0
+            pe = P[_CB] * v0 * v0
+        elif P[_ESON] != 0.0:
+            # buffer penetrated but not pushing (released): its elastic energy drains away
+            pen = z0 - P[_STROKE]
+            if pen > 0.0:
+                pe = -P[_KB] * pen * v0
+            pen = -P[_STROKE] - z0
+            if pen > 0.0:
+                pe = P[_KB] * pen * v0
+        dx[0] = v0
+        dx[1] = f / m0 - af
+        pin -= af * m0 * v0
+        pd = cd * v0 * v0
+        pf = ff * s * v0
+    dx[_X_EIN] = pin
+    dx[_X_EDAMP] = pd
+    dx[_X_EFRIC] = pf
+    dx[_X_EES] = pe
+    dx[_X_EBODY] = pbody
+
+
+@njit(cache=True)
+def _events(x, af, P, stuck, s, es, g):
+    """Guard functions of the mode; g[k] > 0 means guard k has been crossed.
+
+    g[0]: stuck -> |D| − F_f (breakaway); slipping -> −s ż0 (velocity reversal).
+    g[1], g[2]: forward / rear end stop; out of contact -> min(penetration, buffer force),
+    in contact -> −buffer force (release).
+    """
+    g[1] = -1.0
+    g[2] = -1.0
+    if stuck != 0:
+        g[0] = abs(_holding(x, af, P, es)) - P[_FF]
+        return
+    z0 = x[0]
+    v0 = x[1]
+    g[0] = -s * v0
+    if P[_ESON] == 0.0:
+        return
+    kb = P[_KB]
+    cb = P[_CB]
+    st = P[_STROKE]
+    if es == 0:
+        pen = z0 - st
+        g[1] = min(pen, kb * pen + cb * v0)
+        pen = -st - z0
+        g[2] = min(pen, kb * pen - cb * v0)
+    elif es > 0:
+        g[1] = -(kb * (z0 - st) + cb * v0)
+    else:
+        g[2] = -(kb * (-st - z0) - cb * v0)
+
+
+@njit(cache=True)
+def _switch(k, x, af, P, stuck, s, es):
+    """New mode after guard ``k`` crossed at state x (may zero ż0)."""
+    if k == 0:
+        if stuck != 0:                       # breakaway, in the direction of D
+            dh = _holding(x, af, P, es)
+            return 0, (1 if dh >= 0.0 else -1), es
+        x[1] = 0.0                           # ż0 crossed 0: stick or reverse
+        dh = _holding(x, af, P, es)
+        ff = P[_FF]
+        if ff > 0.0 and abs(dh) <= ff:
+            return 1, s, es
+        if dh > 0.0:
+            return 0, 1, es
+        if dh < 0.0:
+            return 0, -1, es
+        return 0, -s, es
+    if k == 1:
+        return stuck, s, (1 if es == 0 else 0)
+    return stuck, s, (-1 if es == 0 else 0)
+
+
+@njit(cache=True)
+def _settle(x, af, P):
+    """Mode consistent with state x at the start or after a parameter change."""
+    if P[_LOCKED] != 0.0:
+        x[0] = 0.0
+        x[1] = 0.0
+        return 0, 1, 0
+    es = 0
+    z0 = x[0]
+    v0 = x[1]
+    if P[_ESON] != 0.0:
+        kb = P[_KB]
+        cb = P[_CB]
+        st = P[_STROKE]
+        pen = z0 - st
+        if pen > 0.0 and kb * pen + cb * v0 > 0.0:
+            es = 1
+        pen = -st - z0
+        if pen > 0.0 and kb * pen - cb * v0 > 0.0:
+            es = -1
+    if v0 != 0.0:
+        return 0, (1 if v0 > 0.0 else -1), es
+    dh = _holding(x, af, P, es)
+    ff = P[_FF]
+    if ff > 0.0 and abs(dh) <= ff:
+        return 1, 1, es
+    return 0, (1 if dh >= 0.0 else -1), es
+
+
+@njit(cache=True)
+def _rk4(x, k1, th0, th1, a0, a1, T, P, stuck, s, es, W, xo):
+    """One classical RK4 step from fraction th0 to th1 of the sample interval into xo."""
+    h = (th1 - th0) * T
+    afm = _af(0.5 * (th0 + th1), a0, a1)
+    afe = _af(th1, a0, a1)
+    xt = W[5]
+    k2 = W[2]
+    k3 = W[3]
+    k4 = W[4]
+    for j in range(_NX):
+        xt[j] = x[j] + 0.5 * h * k1[j]
+    _rhs(xt, afm, P, stuck, s, es, k2)
+    for j in range(_NX):
+        xt[j] = x[j] + 0.5 * h * k2[j]
+    _rhs(xt, afm, P, stuck, s, es, k3)
+    for j in range(_NX):
+        xt[j] = x[j] + h * k3[j]
+    _rhs(xt, afe, P, stuck, s, es, k4)
+    h6 = h / 6.0
+    for j in range(_NX):
+        xo[j] = x[j] + h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+
+
+@njit(cache=True)
+def _locate(k, x0, f0, x1, f1, th0, th1, a0, a1, T, P, stuck, s, es, xi, g):
+    """Fraction of the interval just after guard k's zero, on the step's cubic Hermite
+    interpolant (bisection; guard ≤ 0 at th0, > 0 at th1)."""
+    h = (th1 - th0) * T
+    lo = th0
+    hi = th1
+    for _ in range(_BISECT_ITERS):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        t = (mid - th0) / (th1 - th0)
+        t1 = 1.0 - t
+        h00 = (1.0 + 2.0 * t) * t1 * t1
+        h10 = t * t1 * t1 * h
+        h01 = t * t * (3.0 - 2.0 * t)
+        h11 = -t * t * t1 * h
+        for j in range(6):
+            xi[j] = h00 * x0[j] + h10 * f0[j] + h01 * x1[j] + h11 * f1[j]
+        _events(xi, _af(mid, a0, a1), P, stuck, s, es, g)
+        if g[k] > 0.0:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+@njit(cache=True)
+def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
+    """Integrate W[0] over one sample interval (floor accel a0 -> a1), with events."""
+    x = W[0]
+    k1 = W[1]
+    x1 = W[6]
+    f1 = W[7]
+    xi = W[8]
+    g = W[9]
+    g2 = W[10]
+    locked = P[_LOCKED] != 0.0
+    for j in range(nsub):
+        th = j / nsub
+        th_end = (j + 1) / nsub
+        count = 0
+        while th < th_end:
+            if not k1_valid:
+                _rhs(x, _af(th, a0, a1), P, stuck, s, es, k1)
+            k1_valid = False
+            _rk4(x, k1, th, th_end, a0, a1, T, P, stuck, s, es, W, x1)
+            afe = _af(th_end, a0, a1)
+            if locked or count >= _MAX_EVENTS:
+                x[:] = x1
+                break
+            _events(x1, afe, P, stuck, s, es, g)
+            if g[0] <= 0.0 and g[1] <= 0.0 and g[2] <= 0.0:
+                x[:] = x1
+                break
+            _rhs(x1, afe, P, stuck, s, es, f1)
+            best = th_end
+            which = -1
+            for k in range(3):
+                if g[k] > 0.0:
+                    tk = _locate(k, x, k1, x1, f1, th, th_end, a0, a1, T, P, stuck, s, es,
+                                 xi, g2)
+                    if which < 0 or tk < best:
+                        best = tk
+                        which = k
+            if best < th_end:
+                # re-integrate from the step start to the event
+                _rk4(x, k1, th, best, a0, a1, T, P, stuck, s, es, W, x1)
+            x[:] = x1
+            th = best
+            stuck, s, es = _switch(which, x, _af(th, a0, a1), P, stuck, s, es)
+            count += 1
+    return stuck, s, es
+
+
+@njit(cache=True)
+def _output(x, af, P, stuck, s, es, dx, out, stuck_out, es_out, i):
+    """Write the outputs of sample i from state x (dx receives dx/dt: the next k1)."""
+    _rhs(x, af, P, stuck, s, es, dx)
+    g, d, dd, phi, th, thd = _connector(x, P)
+    z1dd = P[_TB00] * dx[4] + P[_TB01] * dx[5]
+    thdd = P[_TB10] * dx[4] + P[_TB11] * dx[5]
+    z0 = x[0]
+    v0 = x[1]
+    out[0, i] = dx[1] + af
+    out[1, i] = z1dd + af
+    out[2, i] = z1dd + P[_L] * thdd + af
+    out[3, i] = z0
+    out[4, i] = v0
+    if P[_LOCKED] != 0.0:
+        out[5, i] = 0.0
+        out[6, i] = 0.0
+        out[7, i] = 0.0
+        out[8, i] = 0.0
+    else:
+        out[5, i] = -P[_KS] * z0
+        fes = 0.0
+        if es != 0:
+            fes = -(P[_KB] * (z0 - es * P[_STROKE]) + P[_CB] * v0)
+        out[8, i] = fes
+        if stuck != 0:
+            out[6, i] = 0.0
+            out[7, i] = -(g - P[_M0] * af - P[_KS] * z0 + fes)
+        else:
+            out[6, i] = -P[_CS] * (1.0 + P[_ASYM] * s) * v0
+            out[7, i] = -P[_FF] * s
+    out[9, i] = -(P[_K1] * phi + P[_C1] * dd)
+    out[10, i] = -(P[_K3] * d + P[_C3] * dd)
+    stuck_out[i] = stuck != 0
+    es_out[i] = es
+
+
+@njit(cache=True)
+def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
+    """Advance the stepper over samples ``a``; returns -1, or the index of the first
+    non-finite sample (state untouched)."""
+    n = a.shape[0]
+    for i in range(n):
+        if not math.isfinite(a[i]):
+            return i
+    x = W[0]
+    for j in range(_NX):
+        x[j] = S[j]
+    a_prev = S[_S_APREV]
+    started = S[_S_STARTED] != 0.0
+    stuck = int(S[_S_STUCK])
+    s = int(S[_S_SIGN])
+    es = int(S[_S_ES])
+    recheck = S[_S_RECHECK] != 0.0
+    k1_valid = False
+    for i in range(n):
+        ak = a[i]
+        if not started:
+            started = True
+            recheck = False
+            stuck, s, es = _settle(x, ak, P)
+        else:
+            if recheck:
+                recheck = False
+                k1_valid = False
+                stuck, s, es = _settle(x, a_prev, P)
+            stuck, s, es = _interval(W, a_prev, ak, T, nsub, P, stuck, s, es, k1_valid)
+        _output(x, ak, P, stuck, s, es, W[1], out, stuck_out, es_out, i)
+        k1_valid = True     # W[1] = dx/dt at (x, ak): the first k1 of the next interval
+        a_prev = ak
+    for j in range(_NX):
+        S[j] = x[j]
+    S[_S_APREV] = a_prev
+    S[_S_STARTED] = 1.0 if started else 0.0
+    S[_S_STUCK] = stuck
+    S[_S_SIGN] = s
+    S[_S_ES] = es
+    S[_S_RECHECK] = 1.0 if recheck else 0.0
+    return -1
+
+
+@njit(cache=True)
+def _stored(x, P):
+    """Stored energy [J]: relative kinetic + springs + buffers."""
+    g, d, dd, phi, th, thd = _connector(x, P)
+    z0 = x[0]
+    v0 = x[1]
+    w0 = x[4]
+    w1 = x[5]
+    e = 0.5 * P[_M0] * v0 * v0
+    e += 0.5 * (w0 * (P[_MB00] * w0 + P[_MB01] * w1) + w1 * (P[_MB10] * w0 + P[_MB11] * w1))
+    soft = P[_SOFT]
+    if soft > 0.0:
+        e += P[_K1] * d * d / (1.0 + math.sqrt(1.0 + soft * d * d))   # ∫ φ = (√(1+sd²)−1)/s
+    else:
+        e += 0.5 * P[_K1] * d * d
+    e += 0.5 * P[_K3] * d * d + 0.5 * P[_KROT] * th * th + 0.5 * P[_KS] * z0 * z0
+    if P[_ESON] != 0.0:
+        pen = z0 - P[_STROKE]
+        if pen > 0.0:
+            e += 0.5 * P[_KB] * pen * pen
+        pen = -P[_STROKE] - z0
+        if pen > 0.0:
+            e += 0.5 * P[_KB] * pen * pen
+    return e
+
+
+# =========================================================================================
+# Python interface
+# =========================================================================================
+@dataclass(slots=True)
+class StepOutput:
+    """Per-sample outputs of :class:`TwinStepper` ((N,) float64 arrays unless noted; SI,
+    + forward). Arrays are fresh per call (views into one block), safe to keep.
+
+    seat_accel, lower_body_accel, upper_body_accel : absolute accelerations [m/s²] of the
+        suspension's mobile part, the lower body and the upper-body centre of gravity.
+    travel : z0, suspension travel relative to the floor [m]; travel_velocity : ż0 [m/s].
+    spring_force, damper_force, friction_force, end_stop_force : forces on the mobile part [N].
+    seat_pan_force, backrest_force : force of the seat pan / backrest on the body [N].
+    stuck : (N,) bool, slide stuck by friction. end_stop_contact : (N,) int8, +1 forward stop,
+        −1 rear stop, 0 none.
+    """
+
+    seat_accel: np.ndarray
+    lower_body_accel: np.ndarray
+    upper_body_accel: np.ndarray
+    travel: np.ndarray
+    travel_velocity: np.ndarray
+    spring_force: np.ndarray
+    damper_force: np.ndarray
+    friction_force: np.ndarray
+    end_stop_force: np.ndarray
+    seat_pan_force: np.ndarray
+    backrest_force: np.ndarray
+    stuck: np.ndarray
+    end_stop_contact: np.ndarray
+
+    def __len__(self) -> int:
+        return self.seat_accel.shape[0]
+
+    def as_dict(self) -> dict[str, np.ndarray]:
+        """``{field name: array}`` in declaration order."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @property
+    def seat_force(self) -> np.ndarray:
+        """Total force of the seat (pan + backrest) on the body [N]."""
+        return self.seat_pan_force + self.backrest_force
+
+    @classmethod
+    def concatenate(cls, parts) -> 'StepOutput':
+        """Join consecutive outputs (e.g. of chunked ``step`` calls) into one."""
+        parts = list(parts)
+        if not parts:
+            return _empty_output()
+        return cls(**{f.name: np.concatenate([getattr(p, f.name) for p in parts])
+                      for f in fields(cls)})
+
+
+def _empty_output() -> StepOutput:
+    out = np.empty((_NOUT, 0))
+    return StepOutput(*out, np.empty(0, np.bool_), np.empty(0, np.int8))
+
+
+def _check_fs(fs_hz: Any) -> float:
+    try:
+        fs = float(fs_hz)
+    except (TypeError, ValueError):
+        raise ParameterError(f'fs_hz must be a number of Hz in [{FS_MIN_HZ:g}, {FS_MAX_HZ:g}], '
+                             f'got {fs_hz!r}') from None
+    if not math.isfinite(fs) or not FS_MIN_HZ <= fs <= FS_MAX_HZ:
+        raise ParameterError(f'fs_hz = {fs_hz!r}: the stepper needs a finite sample rate in '
+                             f'[{FS_MIN_HZ:g}, {FS_MAX_HZ:g}] Hz (resample the record)')
+    return fs
+
+
+def _as_params(params: Any) -> TwinParams:
+    if isinstance(params, TwinParams):
+        return params
+    if isinstance(params, Mapping):
+        return TwinParams.from_flat(params)
+    raise ParameterError(f'params must be a TwinParams or a mapping of flat parameter names, '
+                         f'got {type(params).__name__}')
+
+
+def _pack(p: TwinParams) -> np.ndarray:
+    """Flat float64 parameter vector of the kernel (body sub-model from structure.py)."""
+    b = body_structure(p)
+    P = np.zeros(_NP)
+    P[_M0] = p.seat_mass
+    P[_KS] = p.suspension_stiffness
+    P[_CS] = p.suspension_damping
+    P[_ASYM] = p.suspension_damping_asymmetry
+    P[_FF] = p.friction_force
+    P[_STROKE] = p.suspension_stroke
+    P[_KB] = p.suspension_end_stop_stiffness
+    P[_CB] = p.suspension_end_stop_damping
+    P[_LOCKED] = 1.0 if p.suspension_locked else 0.0
+    P[_ESON] = 1.0 if (P[_KB] > 0.0 or P[_CB] > 0.0) else 0.0
+    P[_K1], P[_K3], P[_CC], P[_C1], P[_C3] = b.k1, b.k3, b.c_conn, b.c1, b.c3
+    P[_SOFT], P[_KROT], P[_CROT], P[_L] = b.softening, b.k_rot, b.c_rot, b.cg_height
+    tb = np.zeros((2, 2))
+    tb[:, :b.n] = b.Tb
+    mi = np.zeros((2, 2))
+    mi[:b.n, :b.n] = b.Mb_inv
+    mb = np.zeros((2, 2))
+    mb[:b.n, :b.n] = b.Mb
+    P[_TB00:_TB11 + 1] = tb.ravel()
+    P[_MI00:_MI11 + 1] = mi.ravel()
+    P[_IN0:_IN0 + b.n] = b.inertial
+    P[_MB00:_MB11 + 1] = mb.ravel()
+    return P
+
+
+def _tb(P: np.ndarray) -> np.ndarray:
+    return P[_TB00:_TB11 + 1].reshape(2, 2)
+
+
+class TwinStepper:
+    """Stateful nonlinear man/seat model fed floor acceleration at a fixed sample rate.
+
+    Parameters
+    ----------
+    params : TwinParams (or a mapping of flat parameter names, validated here).
+    fs_hz : sample rate of the floor acceleration [Hz], finite, in [200, 5000].
+
+    Attributes
+    ----------
+    params : the current parameters; fs_hz : sample rate [Hz];
+    n_samples : number of samples stepped since construction / :meth:`reset`.
+
+    The model starts at rest (all displacements and velocities 0 relative to the floor). Output
+    sample k is the state at the instant of input sample k; the first sample is the initial
+    state under a_f[0]; between samples the floor acceleration is linear.
+
+    Raises
+    ------
+    ParameterError : bad ``params`` (names the parameter) or ``fs_hz``.
+    """
+
+    def __init__(self, params: TwinParams, fs_hz: float):
+        self.fs_hz = _check_fs(fs_hz)
+        self._T = 1.0 / self.fs_hz
+        self._nsub = max(1, int(math.ceil(self._T / MAX_SUBSTEP_S - 1e-9)))
+        self._S = np.zeros(_NS)
+        self._W = np.zeros((_NW, _NX))
+        self.n_samples = 0
+        self.params = _as_params(params)
+        self._P = _pack(self.params)
+        self.reset()
+        _warm_up()
+
+    # --------------------------------------------------------------------------------------
+    def reset(self) -> None:
+        """Back to rest (zero state, zero energies, ``n_samples`` = 0); parameters kept."""
+        self._S[:] = 0.0
+        self._S[_S_SIGN] = 1.0
+        self.n_samples = 0
+
+    def set_params(self, params: TwinParams) -> None:
+        """Use ``params`` from the next sample on (the interval ending at it), keeping the state.
+
+        A posture change maps the body state to the new constraint (least squares on
+        [z1, θ]); locking sets z0 = ż0 = 0. The resulting jump of stored energy is booked as
+        ``parameter_work``. Invalid parameters raise :class:`ParameterError` and leave the
+        stepper unchanged.
+        """
+        new = _as_params(params)
+        P_new = _pack(new)
+        S = self._S
+        x = S[:_NX].copy()
+        e_old = _stored(x, self._P)
+        tb_old, tb_new = _tb(self._P), _tb(P_new)
+        if not np.array_equal(tb_old, tb_new):
+            for off in (2, 4):  # displacements, then velocities
+                full = tb_old @ x[off:off + 2]
+                x[off:off + 2] = np.linalg.lstsq(tb_new, full, rcond=None)[0]
+        if P_new[_LOCKED] != 0.0:
+            x[0] = x[1] = 0.0
+        S[:_NX] = x
+        S[_S_PWORK] += _stored(x, P_new) - e_old
+        S[_S_RECHECK] = 1.0
+        self.params = new
+        self._P = P_new
+
+    def step(self, floor_accel_x) -> StepOutput:
+        """Advance over a chunk of floor acceleration samples [m/s², + forward].
+
+        ``floor_accel_x``: scalar or 1-D array-like of any length (0 allowed). Returns the
+        outputs at those samples. Chunked calls give exactly the result of one call.
+
+        Raises :class:`SignalError` naming the sample index if a sample is not finite (the
+        state is then unchanged).
+        """
+        a = np.asarray(floor_accel_x, dtype=np.float64)
+        if a.ndim != 1:
+            if a.ndim == 0:
+                a = a.reshape(1)
+            else:
+                raise SignalError(f'floor_accel_x must be a scalar or a 1-D array of samples, '
+                                  f'got shape {a.shape}')
+        if not a.flags.c_contiguous:
+            a = np.ascontiguousarray(a)
+        n = a.shape[0]
+        out = np.empty((_NOUT, n))
+        st = np.empty(n, np.bool_)
+        es = np.empty(n, np.int8)
+        bad = _run(a, self._P, self._S, self._W, out, st, es, self._nsub, self._T)
+        if bad >= 0:
+            raise SignalError(f'floor_accel_x sample {self.n_samples + bad} (index {bad} of '
+                              f'this chunk) is {a[bad]!r}: the stepper needs finite floor '
+                              f'acceleration [m/s^2]; drop or fill non-finite samples first')
+        self.n_samples += n
+        return StepOutput(out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7],
+                          out[8], out[9], out[10], st, es)
+
+    # --------------------------------------------------------------------------------------
+    @property
+    def energy(self) -> dict[str, float]:
+        """Cumulative energies [J] since reset (see the module docstring)."""
+        S = self._S
+        stored = float(_stored(S[:_NX].copy(), self._P))
+        e = {'input_work': float(S[_X_EIN]), 'damper': float(S[_X_EDAMP]),
+             'friction': float(S[_X_EFRIC]), 'end_stop': float(S[_X_EES]),
+             'body_damping': float(S[_X_EBODY]), 'stored': stored,
+             'parameter_work': float(S[_S_PWORK])}
+        e['residual'] = (e['input_work'] + e['parameter_work'] - e['damper'] - e['friction']
+                         - e['end_stop'] - e['body_damping'] - e['stored'])
+        return e
+
+    @property
+    def state(self) -> dict[str, float]:
+        """Current state: travel z0 [m], ż0 [m/s], z1 [m], θ [rad], ż1, θ̇, stuck, contact."""
+        S = self._S
+        tb = _tb(self._P)
+        full = tb @ S[2:4]
+        fulld = tb @ S[4:6]
+        return {'travel': float(S[0]), 'travel_velocity': float(S[1]),
+                'lower_body': float(full[0]), 'upper_body_pitch': float(full[1]),
+                'lower_body_velocity': float(fulld[0]), 'upper_body_pitch_rate': float(fulld[1]),
+                'stuck': bool(S[_S_STUCK]), 'end_stop_contact': int(S[_S_ES])}
+
+
+_WARM = False
+
+
+def _warm_up() -> None:
+    """Compile (or load from numba's cache) the kernel once per process."""
+    global _WARM
+    if _WARM:
+        return
+    _WARM = True
+    P = _pack(TwinParams())
+    S = np.zeros(_NS)
+    S[_S_SIGN] = 1.0
+    W = np.zeros((_NW, _NX))
+    a = np.array([0.0, 1.0, -1.0])
+    out = np.empty((_NOUT, 3))
+    _run(a, P, S, W, out, np.empty(3, np.bool_), np.empty(3, np.int8), 1, 1e-3)
+    _stored(S[:_NX].copy(), P)
+
+
+def simulate(params: TwinParams, floor_accel_x, fs_hz: float) -> StepOutput:
+    """Run the nonlinear model from rest over a whole record of floor acceleration.
+
+    Parameters: params (TwinParams or flat mapping); floor_accel_x, (N,) m/s² + forward;
+    fs_hz, sample rate [Hz] in [200, 5000]. Returns :class:`StepOutput` (N samples).
+    """
+    return TwinStepper(params, fs_hz).step(floor_accel_x)
+
+
+__all__ = ['TwinStepper', 'StepOutput', 'simulate', 'FS_MIN_HZ', 'FS_MAX_HZ']
