@@ -1,0 +1,338 @@
+"""``seat`` node: rolling ISO 2631 evaluation (SEAT1, SEAT2, SEAT_vdv, aw, running rms, VDV).
+
+A thin shell over :class:`seat_twin.graph.evaluation.SourceEvaluator` (the same object
+``seat-twin simulate`` uses), one per *source*. The twin's prediction and a rig's measurement
+can be evaluated side by side in one run (``sources: [twin, rig]``).
+
+Parameters
+    ``sources`` (string array, read-only, default ``['twin']``): names of the sources. For each
+    source ``S``:
+
+    - ``S.transport``: ``block`` (one Float64MultiArray in the :mod:`seat_twin.nodes.blocks`
+      format carries all channels) or ``sample`` (three AccelStamped topics, ``accel.linear.x``,
+      aligned by header stamp). Default: ``block`` for ``twin``, ``sample`` otherwise.
+    - ``S.block_topic`` (default ``twin/block``), ``S.base_channel`` (``floor_accel``),
+      ``S.seat_channel`` (``lower_body_accel``), ``S.back_channel`` (``upper_body_accel``;
+      ``''`` = no back channel, SEAT2 is nan): block transport.
+    - ``S.base_topic``, ``S.seat_topic``, ``S.back_topic`` (defaults ``/rig/floor_accel``,
+      ``/rig/seat_accel``, ``/rig/backrest_accel``; ``''`` = no back): sample transport.
+    - ``S.sample_rate_hz`` (0 = estimate from the stamps).
+
+    The channel defaults follow the paper's SEAT: ``seat`` is the lower body / seat surface,
+    ``back`` the upper body / backrest, ``base`` the floor (:mod:`seat_twin.iso2631.seat`).
+    ``tau_s`` (1.0 s, running rms), ``exposure_hours`` (8.0, A(8) projection),
+    ``publish_period_s`` (0.1 s wall: values are published at most this often, and only when
+    new samples arrived), ``diagnostics_period_s`` (1.0 s heartbeat), ``sync_tolerance_s``
+    (sample transport: stamps closer than this are the same sample; default 0.2 ms).
+
+Publishes (std_msgs/Float64, under ``seat/S/``)
+    ``SEAT1``, ``SEAT2``, ``SEAT_vdv``, ``A8``; ``base/aw_wd``, ``base/aw_wc``, ``seat/aw_wd``,
+    ``back/aw_wc`` (overall weighted rms since start, m/s^2); ``…/rms_*`` (running rms, τ),
+    ``…/vdv_*`` (m/s^1.75), ``…/mtvv_*``. ``/diagnostics`` (DiagnosticArray): status
+    ``seat: S`` with every value (floats written exactly), samples, dropped samples and
+    message rates.
+
+Subscribes
+    per source: ``S.block_topic`` or the three ``S.*_topic`` AccelStamped topics.
+
+Services
+    ``seat/reset`` (std_srvs/Trigger): all sources start again from zero.
+"""
+from __future__ import annotations
+
+import collections
+import math
+import sys
+
+import numpy as np
+from rclpy.node import Node
+
+from seat_twin.errors import SeatTwinError
+from seat_twin.graph.evaluation import SourceEvaluator
+from seat_twin.iso2631.exposure import EIGHT_HOURS_S
+from seat_twin.nodes import _common as C
+from seat_twin.nodes.blocks import unpack
+
+RIG_TOPICS = {'base': '/rig/floor_accel', 'seat': '/rig/seat_accel',
+              'back': '/rig/backrest_accel'}
+TWIN_CHANNELS = {'base': 'floor_accel', 'seat': 'lower_body_accel', 'back': 'upper_body_accel'}
+FS_PROBE = 16
+
+
+class _Source:
+    """State of one evaluated source."""
+
+    def __init__(self, name: str, with_back: bool, fs_hz: float, tau_s: float,
+                 exposure_s: float) -> None:
+        self.name = name
+        self.with_back = with_back
+        self.fs_hz = fs_hz or None
+        self.tau_s = tau_s
+        self.exposure_s = exposure_s
+        self.evaluator: SourceEvaluator | None = None
+        self._probe: list[tuple[np.ndarray, dict]] = []
+        self.msgs_in = 0
+        self.samples = 0
+        self.nonfinite = 0
+        self.backwards = 0
+        self.unmatched = 0
+        self.bad_msgs = 0
+        self.last_stamp: int | None = None
+        self.dirty = False
+        self.last_error = ''
+        self._last_finite = {'base': 0.0, 'seat': 0.0, 'back': 0.0}
+        self.pubs: dict[str, object] = {}
+
+    def feed(self, stamp_ns: np.ndarray, chans: dict[str, np.ndarray]) -> None:
+        """Feed aligned samples (NaN replaced by the last finite value and counted)."""
+        if stamp_ns.size == 0:
+            return
+        if self.last_stamp is not None and stamp_ns[0] <= self.last_stamp:
+            self.backwards += 1  # counted once per message (restart / reorder); still evaluated
+        self.last_stamp = int(stamp_ns[-1])
+        for k, x in chans.items():
+            bad = ~np.isfinite(x)
+            if bad.any():
+                self.nonfinite += int(bad.sum())
+                x = x.copy()
+                last = self._last_finite[k]
+                for i in range(x.size):
+                    if bad[i]:
+                        x[i] = last
+                    else:
+                        last = x[i]
+                chans[k] = x
+            fin = x[np.isfinite(x)]
+            if fin.size:
+                self._last_finite[k] = float(fin[-1])
+        if self.evaluator is None:
+            self._probe.append((stamp_ns, chans))
+            st = np.concatenate([s for s, _ in self._probe])
+            if not self.fs_hz:
+                if st.size < FS_PROBE:
+                    return
+                d = np.diff(st)
+                d = d[d > 0]
+                if not d.size:
+                    return
+                self.fs_hz = 1e9 / float(np.median(d))
+            self.evaluator = SourceEvaluator(self.fs_hz, with_back=self.with_back,
+                                             tau_s=self.tau_s, exposure_s=self.exposure_s)
+            probe, self._probe = self._probe, []
+            for s, c in probe:
+                self._update(s, c)
+            return
+        self._update(stamp_ns, chans)
+
+    def _update(self, stamp_ns, chans) -> None:
+        self.evaluator.update(chans['base'], chans['seat'],
+                              chans.get('back') if self.with_back else None)
+        self.samples += int(stamp_ns.size)
+        self.dirty = True
+
+
+class _Aligner:
+    """Aligns three per-sample streams by header stamp (FIFO per channel)."""
+
+    def __init__(self, keys, tolerance_ns: int) -> None:
+        self.keys = list(keys)
+        self.q = {k: collections.deque() for k in self.keys}
+        self.tol = tolerance_ns
+        self.unmatched = 0
+
+    def push(self, key: str, t_ns: int, value: float):
+        self.q[key].append((t_ns, value))
+        out_t, out = [], {k: [] for k in self.keys}
+        while all(self.q[k] for k in self.keys):
+            heads = [self.q[k][0][0] for k in self.keys]
+            lo, hi = min(heads), max(heads)
+            if hi - lo <= self.tol:
+                out_t.append(heads[0])
+                for k in self.keys:
+                    out[k].append(self.q[k].popleft()[1])
+            else:  # the oldest head has no partner: drop it
+                k = self.keys[heads.index(lo)]
+                self.q[k].popleft()
+                self.unmatched += 1
+        for k in self.keys:  # bound memory if one channel never arrives
+            while len(self.q[k]) > 10000:
+                self.q[k].popleft()
+                self.unmatched += 1
+        return out_t, out
+
+
+class SeatNode(Node):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs):
+        super().__init__('seat', **kwargs)
+        from rcl_interfaces.msg import ParameterDescriptor
+        from rclpy.parameter import Parameter
+
+        p = lambda *a, **k: C.node_param(self, *a, **k)  # noqa: E731
+        names = self.declare_parameter(
+            'sources', ['twin'], ParameterDescriptor(
+                description='names of the evaluated sources (e.g. [twin, rig])',
+                read_only=True, type=Parameter.Type.STRING_ARRAY.value)).value
+        self.tau_s = p('tau_s', 1.0, 'running rms integration time [s] (ISO 2631-1 6.3.1)',
+                       low=0.01, high=100.0)
+        exposure_h = p('exposure_hours', 8.0, 'daily exposure used for the A(8) projection [h]',
+                       low=0.0, high=24.0)
+        self.publish_period_s = p('publish_period_s', 0.1, 'values are published at most this '
+                                  'often [s wall]', low=0.001, high=60.0)
+        diag_period = p('diagnostics_period_s', 1.0, 'diagnostics heartbeat [s wall]',
+                        low=0.01, high=3600.0)
+        tol_s = p('sync_tolerance_s', 0.0002, 'sample transport: stamps closer than this [s] '
+                  'are one sample', low=0.0, high=1.0)
+        if not names or len(set(names)) != len(names):
+            raise SeatTwinError(f'seat: parameter sources must be distinct names, got {names}')
+
+        from diagnostic_msgs.msg import DiagnosticArray
+        from geometry_msgs.msg import AccelStamped
+        from std_msgs.msg import Float64, Float64MultiArray
+        from std_srvs.srv import Trigger
+
+        self._Float64 = Float64
+        self.count = C.MessageCounter()
+        self.sources: dict[str, _Source] = {}
+        self._aligners: dict[str, _Aligner] = {}
+        for name in names:
+            is_twin = name == 'twin'
+            transport = p(f'{name}.transport', 'block' if is_twin else 'sample',
+                          f'{name}: block | sample', choices=('block', 'sample'))
+            fs = p(f'{name}.sample_rate_hz', 0.0, f'{name}: sample rate [Hz] (0 = from stamps)',
+                   low=0.0, high=1e6)
+            if transport == 'block':
+                topic = p(f'{name}.block_topic', 'twin/block' if is_twin else f'{name}/block',
+                          f'{name}: block topic (seat_twin.nodes.blocks format)')
+                chans = {k: p(f'{name}.{k}_channel', TWIN_CHANNELS[k],
+                              f'{name}: block channel of the {k} acceleration'
+                              + (" ('' = none, no SEAT2)" if k == 'back' else ''))
+                         for k in ('base', 'seat', 'back')}
+                src = _Source(name, bool(chans['back']), fs, self.tau_s, exposure_h * 3600.0)
+                self.create_subscription(
+                    Float64MultiArray, topic,
+                    lambda msg, s=src, c=chans, t=topic: self._on_block(s, c, t, msg),
+                    C.BLOCK_QOS)
+                where = f'{topic} [{chans["base"]}, {chans["seat"]}, {chans["back"] or "-"}]'
+            else:
+                topics = {k: p(f'{name}.{k}_topic', RIG_TOPICS[k],
+                               f'{name}: AccelStamped topic of the {k} acceleration'
+                               + (" ('' = none, no SEAT2)" if k == 'back' else ''))
+                          for k in ('base', 'seat', 'back')}
+                keys = [k for k in ('base', 'seat', 'back') if topics[k]]
+                src = _Source(name, 'back' in keys, fs, self.tau_s, exposure_h * 3600.0)
+                self._aligners[name] = _Aligner(keys, int(tol_s * 1e9))
+                for k in keys:
+                    self.create_subscription(
+                        AccelStamped, topics[k],
+                        lambda msg, s=src, key=k: self._on_sample(s, key, msg), C.DATA_QOS)
+                where = ', '.join(f'{k}={topics[k]}' for k in keys)
+            self.sources[name] = src
+            for q in ('SEAT1', 'SEAT2', 'SEAT_vdv', 'A8', 'base/aw_wd', 'base/aw_wc',
+                      'seat/aw_wd', 'back/aw_wc', 'base/rms_wd', 'base/rms_wc', 'seat/rms_wd',
+                      'back/rms_wc', 'base/vdv_wd', 'seat/vdv_wd', 'back/vdv_wc',
+                      'seat/mtvv_wd'):
+                if q.startswith('back/') and not src.with_back:
+                    continue
+                src.pubs[q] = self.create_publisher(Float64, f'seat/{name}/{q}', C.RESULT_QOS)
+            self.get_logger().info(f'source {name!r}: {transport} transport, {where}')
+        self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)
+        self.create_service(Trigger, 'seat/reset', self._on_reset)
+        steady = C.steady_clock()
+        self.create_timer(self.publish_period_s, self._publish_values, clock=steady)
+        self.create_timer(diag_period, self._publish_diagnostics, clock=steady)
+
+    # ------------------------------------------------------------------ input
+    def _on_block(self, src: _Source, chans: dict, topic: str, msg) -> None:
+        self.count.msgs_in += 1
+        src.msgs_in += 1
+        try:
+            blk = unpack(msg)
+            data = {}
+            for k in ('base', 'seat', 'back'):
+                if not chans[k]:
+                    continue
+                if chans[k] not in blk.channels:
+                    raise ValueError(f'no channel {chans[k]!r} (parameter {src.name}.{k}_channel);'
+                                     f' channels: {list(blk.channels)}')
+                data[k] = blk.channels[chans[k]]
+            src.feed(blk.stamp_ns, data)
+        except (ValueError, SeatTwinError) as exc:
+            src.bad_msgs += 1
+            src.last_error = f'{topic}: {exc}'
+            self.get_logger().error(src.last_error, throttle_duration_sec=5.0)
+
+    def _on_sample(self, src: _Source, key: str, msg) -> None:
+        self.count.msgs_in += 1
+        src.msgs_in += 1
+        al = self._aligners[src.name]
+        t, vals = al.push(key, C.stamp_ns(msg.header), msg.accel.linear.x)
+        src.unmatched = al.unmatched
+        if t:
+            try:
+                src.feed(np.asarray(t, dtype=np.int64),
+                         {k: np.asarray(v, dtype=np.float64) for k, v in vals.items()})
+            except (ValueError, SeatTwinError) as exc:
+                src.bad_msgs += 1
+                src.last_error = f'{src.name}: {exc}'
+                self.get_logger().error(src.last_error, throttle_duration_sec=5.0)
+
+    # ------------------------------------------------------------------ output
+    def _publish_values(self) -> None:
+        any_new = False
+        for src in self.sources.values():
+            if not src.dirty or src.evaluator is None:
+                continue
+            src.dirty = False
+            any_new = True
+            vals = src.evaluator.values()
+            for q, pub in src.pubs.items():
+                pub.publish(self._Float64(data=float(vals.get(q, math.nan))))
+                self.count.msgs_out += 1
+        if any_new:
+            self._publish_diagnostics()
+
+    def diagnostics_statuses(self) -> list:
+        self.count.update_rates()
+        out = []
+        for src in self.sources.values():
+            vals = {'samples': src.samples, 'fs_hz': float(src.fs_hz or math.nan),
+                    'msgs_in': src.msgs_in, 'nonfinite': src.nonfinite,
+                    'backwards': src.backwards, 'unmatched': src.unmatched,
+                    'bad_msgs': src.bad_msgs, 'last_stamp_ns': src.last_stamp
+                    if src.last_stamp is not None else -1}
+            if src.evaluator is not None:
+                vals.update(src.evaluator.values())
+            vals.update({f'node.{k}': v for k, v in self.count.as_dict().items()})
+            level = 0 if not (src.bad_msgs or src.nonfinite or src.unmatched) else 1
+            msg = src.last_error or ('OK' if src.evaluator is not None else 'waiting for data')
+            out.append(C.status(f'seat: {src.name}', self.get_fully_qualified_name(), vals,
+                                level, msg))
+        return out
+
+    def _publish_diagnostics(self) -> None:
+        self.diag_pub.publish(C.diagnostic_array(self, self.diagnostics_statuses()))
+
+    def _on_reset(self, request, response):
+        for src in self.sources.values():
+            if src.evaluator is not None:
+                src.evaluator.reset()
+            src.samples = 0
+            src.dirty = True
+        response.success = True
+        response.message = f'reset {list(self.sources)}'
+        self.get_logger().info(response.message)
+        return response
+
+    def close(self) -> None:
+        self._publish_values()
+        self._publish_diagnostics()
+
+
+def main(args=None) -> int:
+    return C.run_node(SeatNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,396 @@
+"""``twin`` node: the nonlinear man/seat model integrated sample by sample in real time.
+
+A thin shell: the physics is :class:`seat_twin.model.stepper.TwinStepper`, the input policy
+(NaN samples, gaps, stamps going backwards, restarts) is :class:`seat_twin.graph.guard.InputGuard`
+(the same two objects ``seat-twin simulate`` uses offline).
+
+Subscribes
+    ``excitation`` (geometry_msgs/AccelStamped): floor acceleration, ``accel.linear.x`` m/s^2.
+    ``excitation/block`` (std_msgs/Float64MultiArray, :mod:`seat_twin.nodes.blocks` format):
+    the same samples N at a time; channel ``input_channel``.
+    Parameter ``input`` chooses: ``sample``, ``block`` or ``auto`` (both subscribed, the first
+    transport to deliver data is used and the other ignored and counted).
+
+Publishes (every output sample carries the stamp of its excitation sample)
+    ``twin/seat_accel``, ``twin/lower_body_accel``, ``twin/upper_body_accel``
+    (geometry_msgs/AccelStamped, ``accel.linear.x`` absolute acceleration, m/s^2);
+    ``twin/suspension_travel`` (geometry_msgs/Vector3Stamped, ``vector.x`` = z0 in m, ``vector.y``
+    = travel velocity in m/s); ``twin/seat_force``, ``twin/backrest_force``
+    (geometry_msgs/WrenchStamped, ``force.x`` N of the seat pan / backrest on the body).
+    Per-sample topics exist for outside consumers and are switched off with
+    ``publish_samples: false`` (6 messages per sample).
+    ``twin/block`` (Float64MultiArray, block format) with channels :data:`BLOCK_CHANNELS`
+    for the graph's own nodes (``seat``, ``constraints``, recorder): one message per input block,
+    or per ``block_size`` samples (flushed after ``block_timeout_s``) with per-sample input.
+    ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): status ``twin: input`` (sample and
+    message counts, NaN / gap / backwards / restart counters, rate), ``twin: model``
+    (parameter version and the suspension parameters), every ``diagnostics_period_s``.
+
+Parameters
+    Every name of :data:`seat_twin.model.params.PARAMETERS` (``suspension.stiffness``,
+    ``body.k1``, ``posture.backrest`` …) with its type, unit, range and description. A change is
+    checked in the on-set callback (the whole set must build a valid, stable
+    :class:`~seat_twin.model.params.TwinParams`; a rejection names the parameter and the
+    reason, the node keeps running with the old values) and applied in the post-set callback:
+    it takes effect from the next sample received. Each accepted change increments
+    ``param_version`` (a channel of ``twin/block``).
+    Node settings (read-only): ``input`` (auto|sample|block), ``input_channel`` (block channel,
+    '' = auto), ``sample_rate_hz`` (0 = estimate from the stamps), ``block_size``,
+    ``block_timeout_s``, ``nan_policy`` (hold|skip), ``gap_factor``, ``restart_s``,
+    ``reset_on_restart``, ``frame_id``, ``diagnostics_period_s``. Dynamic: ``publish_samples``.
+
+Services
+    ``twin/reset`` (std_srvs/Trigger): stepper back to rest, input counters kept.
+"""
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+
+from seat_twin.errors import ParameterError
+from seat_twin.graph.guard import NAN_POLICIES, InputGuard
+from seat_twin.model.params import PARAMETERS, TwinParams
+from seat_twin.nodes import _common as C
+from seat_twin.nodes.blocks import Block, pack, unpack
+
+#: channels of ``twin/block`` (after the two stamp channels), SI units
+BLOCK_CHANNELS = (
+    'floor_accel',        # m/s^2, the excitation sample integrated (held value for NaN input)
+    'seat_accel',         # m/s^2, absolute, suspension mobile part (seat pan and backrest)
+    'lower_body_accel',   # m/s^2, absolute
+    'upper_body_accel',   # m/s^2, absolute
+    'travel',             # m, z0
+    'travel_velocity',    # m/s
+    'seat_force',         # N, seat pan on the body
+    'backrest_force',     # N, backrest on the body
+    'spring_force', 'damper_force', 'friction_force', 'end_stop_force',  # N, on the mobile part
+    'end_stop_contact',   # -1 / 0 / +1
+    'stuck',              # 1 while the slide sticks
+    'held',               # 1 where a non-finite input was replaced (nan_policy hold)
+    'param_version',      # 0 at start, +1 per accepted parameter change
+)
+
+#: names a block channel of the excitation may have, tried in order when input_channel = ''
+INPUT_CHANNEL_GUESSES = ('floor_accel', 'accel_x', 'accel.linear.x', 'x', 'excitation')
+
+INPUT_MODES = ('auto', 'sample', 'block')
+
+
+class TwinNode(Node):
+    """See the module docstring."""
+
+    def __init__(self, **kwargs):
+        super().__init__('twin', **kwargs)
+        # model parameters, from the flat table
+        for name, spec in PARAMETERS.items():
+            self.declare_parameter(name, spec.default, C.descriptor_for(spec))
+        # node settings
+        p = lambda *a, **k: C.node_param(self, *a, **k)  # noqa: E731
+        self.input_mode = p('input', 'auto', 'excitation transport: auto | sample | block',
+                            choices=INPUT_MODES)
+        self.input_channel = p('input_channel', '', "channel of excitation/block ('' = auto: "
+                               + ', '.join(INPUT_CHANNEL_GUESSES) + ' or the only channel)')
+        fs = p('sample_rate_hz', 0.0, 'sample rate [Hz] of the excitation (0 = estimate from '
+               'the stamps of the first samples)', low=0.0, high=1e6)
+        self.block_size = p('block_size', 50, 'samples per twin/block message with per-sample '
+                            'input', low=1, high=100000)
+        self.block_timeout_s = p('block_timeout_s', 0.1, 'a partial twin/block is sent after '
+                                 'this wall time [s] without new input', low=0.001, high=10.0)
+        nan_policy = p('nan_policy', 'hold', 'non-finite input samples: hold (last finite value) '
+                       '| skip (dropped)', choices=NAN_POLICIES)
+        gap_factor = p('gap_factor', 1.5, 'a stamp step above gap_factor sample periods is a '
+                       'time gap', low=1.0001, high=1e9)
+        restart_s = p('restart_s', 1.0, 'a stamp going back by more than this [s] is a restart '
+                      'of the source', low=1e-6, high=1e9)
+        self.reset_on_restart = p('reset_on_restart', True, 'reset the stepper to rest when the '
+                                  'source restarts')
+        self.frame_id = p('frame_id', 'seat', 'frame_id of the per-sample outputs')
+        diag_period = p('diagnostics_period_s', 0.5, 'diagnostics period [s] (wall time)',
+                        low=0.01, high=3600.0)
+        self.publish_samples = p('publish_samples', True, 'publish the per-sample topics '
+                                 '(outside consumers); the graph itself uses twin/block',
+                                 read_only=False)
+
+        flat = {name: self.get_parameter(name).value for name in PARAMETERS}
+        try:
+            self.params = TwinParams.from_flat(flat, source='twin parameters')
+        except ParameterError as exc:
+            raise ParameterError(f'twin: start-up parameters rejected: {exc}') from None
+        self.guard = InputGuard(fs_hz=fs or None, nan_policy=nan_policy, gap_factor=gap_factor,
+                                restart_s=restart_s)
+        self.stepper = None          # built when the sample rate is known
+        self.param_version = 0
+        self.param_changes: list[dict] = []
+        self.count = C.MessageCounter()
+        self.ignored_msgs = 0
+        self.bad_blocks = 0
+        self._active: str | None = None if self.input_mode == 'auto' else self.input_mode
+        self._pending: list[tuple[np.ndarray, dict]] = []
+        self._pending_n = 0
+        self._last_input_wall = 0.0
+        self._last_flush_wall = 0.0
+
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+
+        from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
+        from std_msgs.msg import Float64MultiArray
+        from std_srvs.srv import Trigger
+        from diagnostic_msgs.msg import DiagnosticArray
+
+        self._msgs = {
+            'seat_accel': AccelStamped(), 'lower_body_accel': AccelStamped(),
+            'upper_body_accel': AccelStamped(), 'suspension_travel': Vector3Stamped(),
+            'seat_force': WrenchStamped(), 'backrest_force': WrenchStamped()}
+        for m in self._msgs.values():
+            m.header.frame_id = self.frame_id
+        self._pubs = {k: self.create_publisher(type(m), f'twin/{k}', C.DATA_QOS)
+                      for k, m in self._msgs.items()}
+        self.block_pub = self.create_publisher(Float64MultiArray, 'twin/block', C.BLOCK_QOS)
+        self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)
+        if self.input_mode in ('auto', 'sample'):
+            self.create_subscription(AccelStamped, 'excitation', self._on_sample, C.DATA_QOS)
+        if self.input_mode in ('auto', 'block'):
+            self.create_subscription(Float64MultiArray, 'excitation/block', self._on_block,
+                                     C.BLOCK_QOS)
+        self.create_service(Trigger, 'twin/reset', self._on_reset)
+        steady = C.steady_clock()
+        self.create_timer(diag_period, self._publish_diagnostics, clock=steady)
+        self.create_timer(min(self.block_timeout_s, 0.05), self._flush_timer, clock=steady)
+        if self.guard.fs_hz:
+            self._make_stepper()
+        else:  # compile / load the numba kernel now, not on the first sample
+            from seat_twin.model.stepper import TwinStepper
+            TwinStepper(self.params, 1000.0)
+        self.get_logger().info(
+            f'twin ready: input={self.input_mode}, fs={fs or "auto"} Hz, suspension.stiffness='
+            f'{self.params.suspension_stiffness} N/m, publish_samples={self.publish_samples}')
+
+    # ------------------------------------------------------------------ parameters
+    def _on_set(self, parameters):
+        """Validate a change: the whole parameter set must build a valid TwinParams."""
+        model = {p.name: p.value for p in parameters if p.name in PARAMETERS}
+        if not model:
+            return SetParametersResult(successful=True)
+        merged = self.params.to_flat()
+        merged.update(model)
+        try:
+            TwinParams.from_flat(merged, source='twin')
+        except ParameterError as exc:
+            self.get_logger().warning(f'parameter change {model} rejected: {exc}')
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, parameters):
+        """Apply an accepted change from the next sample on (state kept)."""
+        for prm in parameters:
+            if prm.name == 'publish_samples':
+                self.publish_samples = bool(prm.value)
+        model = {p.name: p.value for p in parameters if p.name in PARAMETERS}
+        if not model:
+            return
+        self._flush_block()  # samples integrated with the old parameters go out first
+        self.params = self.params.replace(**model)
+        if self.stepper is not None:
+            self.stepper.set_params(self.params)
+        self.param_version += 1
+        n = self.stepper.n_samples if self.stepper is not None else 0
+        change = {'version': self.param_version, 'from_sample': n, 'values': model}
+        self.param_changes.append(change)
+        self.get_logger().info(f'parameters {model} applied from sample {n} '
+                               f'(param_version {self.param_version})')
+
+    # ------------------------------------------------------------------ input
+    def _choose(self, transport: str) -> bool:
+        if self._active is None:
+            self._active = transport
+            self.get_logger().info(f'input: using the {transport} transport '
+                                   f'({"excitation" if transport == "sample" else "excitation/block"})')
+        if self._active != transport:
+            self.ignored_msgs += 1
+            return False
+        return True
+
+    def _on_sample(self, msg) -> None:
+        self.count.msgs_in += 1
+        if not self._choose('sample'):
+            return
+        self._integrate(np.array([C.stamp_ns(msg.header)], dtype=np.int64),
+                        np.array([msg.accel.linear.x], dtype=np.float64), per_block=False)
+
+    def _on_block(self, msg) -> None:
+        self.count.msgs_in += 1
+        if not self._choose('block'):
+            return
+        try:
+            blk = unpack(msg)
+            x = self._input_values(blk)
+        except ValueError as exc:
+            self.bad_blocks += 1
+            self.get_logger().error(f'excitation/block: {exc}', throttle_duration_sec=5.0)
+            return
+        self._integrate(blk.stamp_ns, x, per_block=True)
+
+    def _input_values(self, blk: Block) -> np.ndarray:
+        if self.input_channel:
+            if self.input_channel not in blk.channels:
+                raise ValueError(f'no channel {self.input_channel!r} (parameter input_channel); '
+                                 f'channels: {list(blk.channels)}')
+            return blk.channels[self.input_channel]
+        for name in INPUT_CHANNEL_GUESSES:
+            if name in blk.channels:
+                return blk.channels[name]
+        if len(blk.channels) == 1:
+            return next(iter(blk.channels.values()))
+        raise ValueError(f'cannot tell the floor acceleration among channels '
+                         f'{list(blk.channels)}; set parameter input_channel')
+
+    def _make_stepper(self) -> None:
+        from seat_twin.model.stepper import TwinStepper
+
+        self.stepper = TwinStepper(self.params, self.guard.fs_hz)
+        self.get_logger().info(f'stepper at {self.guard.fs_hz:.6g} Hz')
+
+    def _integrate(self, t_ns: np.ndarray, x: np.ndarray, per_block: bool) -> None:
+        import time
+
+        self.count.samples_in += t_ns.size
+        self._last_input_wall = time.monotonic()
+        for seg in self.guard.push(t_ns, x):
+            if self.stepper is None:
+                self._make_stepper()
+            if seg.restart:
+                self._flush_block()
+                self.get_logger().warning(
+                    f'excitation restarted (stamp went back by more than {self.guard.restart_s}'
+                    f' s); {"stepper reset to rest" if self.reset_on_restart else "state kept"}')
+                if self.reset_on_restart:
+                    self.stepper.reset()
+            if not len(seg):
+                continue
+            out = self.stepper.step(seg.values)
+            if self.publish_samples:
+                self._publish_samples(seg.stamp_ns, out)
+            self._queue(seg, out)
+        if per_block or self._pending_n >= self.block_size:
+            self._flush_block()
+
+    # ------------------------------------------------------------------ output
+    def _publish_samples(self, t_ns: np.ndarray, out) -> None:
+        m = self._msgs
+        pubs = self._pubs
+        cols = (out.seat_accel.tolist(), out.lower_body_accel.tolist(),
+                out.upper_body_accel.tolist(), out.travel.tolist(), out.travel_velocity.tolist(),
+                out.seat_pan_force.tolist(), out.backrest_force.tolist())
+        for k, t in enumerate(t_ns.tolist()):
+            sec, nsec = divmod(t, 1_000_000_000)
+            for msg in m.values():
+                msg.header.stamp.sec = sec
+                msg.header.stamp.nanosec = nsec
+            m['seat_accel'].accel.linear.x = cols[0][k]
+            m['lower_body_accel'].accel.linear.x = cols[1][k]
+            m['upper_body_accel'].accel.linear.x = cols[2][k]
+            m['suspension_travel'].vector.x = cols[3][k]
+            m['suspension_travel'].vector.y = cols[4][k]
+            m['seat_force'].wrench.force.x = cols[5][k]
+            m['backrest_force'].wrench.force.x = cols[6][k]
+            for name, pub in pubs.items():
+                pub.publish(m[name])
+        self.count.msgs_out += 6 * t_ns.size
+
+    def _queue(self, seg, out) -> None:
+        n = len(seg)
+        ch = {
+            'floor_accel': seg.values, 'seat_accel': out.seat_accel,
+            'lower_body_accel': out.lower_body_accel, 'upper_body_accel': out.upper_body_accel,
+            'travel': out.travel, 'travel_velocity': out.travel_velocity,
+            'seat_force': out.seat_pan_force, 'backrest_force': out.backrest_force,
+            'spring_force': out.spring_force, 'damper_force': out.damper_force,
+            'friction_force': out.friction_force, 'end_stop_force': out.end_stop_force,
+            'end_stop_contact': np.asarray(out.end_stop_contact, dtype=np.float64),
+            'stuck': np.asarray(out.stuck, dtype=np.float64),
+            'held': seg.held.astype(np.float64),
+            'param_version': np.full(n, float(self.param_version)),
+        }
+        self._pending.append((seg.stamp_ns, ch))
+        self._pending_n += n
+
+    def _flush_block(self) -> None:
+        import time
+
+        if not self._pending_n:
+            return
+        stamps = np.concatenate([s for s, _ in self._pending])
+        chans = {k: np.concatenate([np.asarray(c[k], dtype=np.float64) for _, c in self._pending])
+                 for k in BLOCK_CHANNELS}
+        self._pending = []
+        self._pending_n = 0
+        self.block_pub.publish(pack(Block(stamp_ns=stamps, channels=chans)))
+        self.count.msgs_out += 1
+        self._last_flush_wall = time.monotonic()
+
+    def _flush_timer(self) -> None:
+        import time
+
+        if self._pending_n and time.monotonic() - self._last_input_wall >= self.block_timeout_s:
+            self._flush_block()
+
+    # ------------------------------------------------------------------ services, diagnostics
+    def _on_reset(self, request, response):
+        self._flush_block()
+        if self.stepper is not None:
+            self.stepper.reset()
+        response.success = True
+        response.message = 'twin stepper reset to rest'
+        return response
+
+    def diagnostics_statuses(self) -> list:
+        self.count.update_rates()
+        g = self.guard.counters
+        anomalies = g.nonfinite + g.gaps + g.backwards + g.restarts + self.bad_blocks
+        level = 0 if not anomalies else 1
+        vals = {'samples_in': self.count.samples_in, 'samples_integrated':
+                self.stepper.n_samples if self.stepper is not None else 0,
+                **g.as_dict(), **self.count.as_dict(), 'ignored_msgs': self.ignored_msgs,
+                'bad_blocks': self.bad_blocks, 'transport': self._active or 'none',
+                'sample_rate_hz': float(self.guard.fs_hz or math.nan),
+                'last_stamp_ns': self.guard.last_stamp_ns if self.guard.last_stamp_ns is not None
+                else -1, 'publish_samples': self.publish_samples}
+        msg = 'OK' if not anomalies else (
+            f'{g.nonfinite} non-finite, {g.gaps} gaps, {g.backwards} backwards, '
+            f'{g.restarts} restarts')
+        name = self.get_fully_qualified_name()
+        st_in = C.status('twin: input', name, vals, level, msg)
+        p = self.params
+        model = {'param_version': self.param_version,
+                 'suspension.stiffness': p.suspension_stiffness,
+                 'suspension.damping': p.suspension_damping,
+                 'suspension.friction_coefficient': p.suspension_friction_coefficient,
+                 'suspension.stroke': p.suspension_stroke,
+                 'suspension.locked': p.suspension_locked,
+                 'posture.backrest': p.posture_backrest}
+        if self.param_changes:
+            last = self.param_changes[-1]
+            model['last_change_from_sample'] = last['from_sample']
+        st_model = C.status('twin: model', name, model, 0, f'param_version {self.param_version}')
+        return [st_in, st_model]
+
+    def _publish_diagnostics(self) -> None:
+        self.diag_pub.publish(C.diagnostic_array(self, self.diagnostics_statuses()))
+
+    def close(self) -> None:
+        """Send what is pending and a last diagnostics message (on shutdown)."""
+        self._flush_block()
+        self._publish_diagnostics()
+
+
+def main(args=None) -> int:
+    return C.run_node(TwinNode, args)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
