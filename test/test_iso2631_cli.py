@@ -1,0 +1,146 @@
+"""``seat-twin iso weighting|metrics`` and ``seat-twin seat``: JSON keys, values, errors.
+
+Bags are written with :func:`seat_twin.bags.io.write_bag`; expected values come from closed
+forms (sines, ISO 2631-1 Table 3/4 factors), not from the code under test.
+"""
+import json
+import math
+
+import numpy as np
+import pytest
+
+from seat_twin.cli.main import main
+
+FS = 500.0
+
+
+def _run(capsys, *argv):
+    code = main(list(argv))
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def _fade_in(t, ramp_s=1.0):
+    return np.where(t < ramp_s, np.sin(0.5 * np.pi * np.minimum(t, ramp_s) / ramp_s) ** 2, 1.0)
+
+
+def _unweighted(n=int(30 * FS)):
+    t = np.arange(n) / FS
+    return 2.0 * np.sin(2 * np.pi * 4.0 * t) * _fade_in(t)
+
+
+@pytest.fixture(scope='module')
+def sine_bag(tmp_path_factory):
+    """30 s at 500 Hz: base 4 Hz sine (peak 2 m/s^2), seat half of it, back twice (Imu).
+
+    The sine fades in over 1 s (raised cosine) like a real recording, so the weighting filters
+    have no switch-on transient to add a false peak.
+    """
+    from seat_twin.bags.io import write_bag
+
+    n = int(30 * FS)
+    t_ns = 1_700_000_000_000_000_000 + np.arange(n, dtype=np.int64) * 2_000_000
+    t = np.arange(n) / FS
+    base = 2.0 * np.sin(2 * np.pi * 4.0 * t) * _fade_in(t)
+    path = tmp_path_factory.mktemp('iso') / 'sines'
+    write_bag(path, {
+        '/floor/accel': ('geometry_msgs/msg/AccelStamped', t_ns, base),
+        '/seat/accel': ('geometry_msgs/msg/AccelStamped', t_ns, 0.5 * base),
+        '/back/imu': ('sensor_msgs/msg/Imu', t_ns, 2.0 * base),
+    })
+    return path
+
+
+def test_iso_weighting_json(capsys):
+    code, out, _ = _run(capsys, 'iso', 'weighting', '--kind', 'Wd', '--freqs',
+                        '0.5,1,2,4,8,16', '--fs', '500', '--json')
+    assert code == 0
+    data = json.loads(out)
+    assert list(data) == ['kind', 'freq_hz', 'analog', 'digital']
+    assert data['kind'] == 'Wd'
+    assert data['freq_hz'] == [0.5, 1, 2, 4, 8, 16]
+    table_3_wd = [0.853, 1.011, 0.890, 0.512, 0.253, 0.125]  # ISO 2631-1 Table 3
+    np.testing.assert_allclose(data['analog'], table_3_wd, atol=5e-4, rtol=5e-4)
+    np.testing.assert_allclose(data['digital'], table_3_wd, rtol=0.02)
+
+
+def test_iso_weighting_without_fs_has_no_digital(capsys):
+    code, out, _ = _run(capsys, 'iso', 'weighting', '--kind', 'Wc', '--freqs', '8', '--json')
+    assert code == 0
+    data = json.loads(out)
+    assert 'digital' not in data
+    assert data['analog'][0] == pytest.approx(0.891, abs=5e-4)  # Table 4
+
+
+def test_iso_weighting_errors(capsys):
+    code, out, err = _run(capsys, 'iso', 'weighting', '--kind', 'Wq', '--freqs', '1', '--json')
+    assert code == 2 and out == '' and "'Wq'" in err and 'Wd' in err
+    code, _, err = _run(capsys, 'iso', 'weighting', '--kind', 'Wd', '--freqs', '1', '--fs',
+                        '150', '--json')
+    assert code == 2 and '200' in err
+
+
+def test_iso_metrics_json(capsys, sine_bag):
+    code, out, _ = _run(capsys, 'iso', 'metrics', '--bag', str(sine_bag), '--topic',
+                        '/floor/accel', '--weighting', 'Wd', '--json')
+    assert code == 0
+    data = json.loads(out)
+    assert list(data) == ['aw', 'mtvv', 'vdv', 'crest_factor', 'duration_s', 'fs_hz']
+    assert data['fs_hz'] == pytest.approx(FS)
+    assert data['duration_s'] == pytest.approx(30.0)
+    w = 0.512  # Wd at 4 Hz, Table 3; a narrow-band signal is scaled by |W(4 Hz)|
+    x = _unweighted()
+    assert data['aw'] == pytest.approx(w * np.sqrt(np.mean(x ** 2)), rel=5e-3)
+    assert data['vdv'] == pytest.approx(w * (np.sum(x ** 4) / FS) ** 0.25, rel=5e-3)
+    assert data['mtvv'] == pytest.approx(w * 2.0 / math.sqrt(2), rel=0.01)
+    assert data['crest_factor'] == pytest.approx(2.0 / np.sqrt(np.mean(x ** 2)), rel=0.01)
+
+
+def test_iso_metrics_imu_field(capsys, sine_bag):
+    code, out, _ = _run(capsys, 'iso', 'metrics', '--bag', str(sine_bag), '--topic',
+                        '/back/imu', '--field', 'linear_acceleration.x', '--weighting', 'Wc',
+                        '--json')
+    assert code == 0
+    w = 1.024  # Wc at 4 Hz, Table 4
+    x = 2.0 * _unweighted()
+    assert json.loads(out)['aw'] == pytest.approx(w * np.sqrt(np.mean(x ** 2)), rel=5e-3)
+
+
+def test_iso_metrics_missing_topic_lists_present_topics(capsys, sine_bag):
+    code, out, err = _run(capsys, 'iso', 'metrics', '--bag', str(sine_bag), '--topic',
+                          '/nope', '--json')
+    assert code == 2 and out == ''
+    assert '/nope' in err and '/floor/accel' in err and '/seat/accel' in err
+
+
+def test_seat_json_with_and_without_back(capsys, sine_bag):
+    code, out, _ = _run(capsys, 'seat', '--bag', str(sine_bag), '--base-topic', '/floor/accel',
+                        '--seat-topic', '/seat/accel', '--back-topic', '/back/imu', '--json')
+    assert code == 0
+    data = json.loads(out)
+    assert list(data) == ['SEAT1', 'SEAT2', 'SEAT_vdv', 'base', 'seat', 'back']
+    assert list(data['base']) == ['aw_wd', 'aw_wc']
+    assert list(data['seat']) == ['aw_wd'] and list(data['back']) == ['aw_wc']
+    wd, wc = 0.512, 1.024  # Table 3 / Table 4 at 4 Hz
+    assert data['SEAT1'] == pytest.approx(0.5, rel=1e-3)
+    assert data['SEAT_vdv'] == pytest.approx(0.5, rel=1e-3)
+    expected_seat2 = math.hypot(1.4 * 0.5 * wd, 0.8 * 2 * wc) / math.hypot(1.4 * wd, 0.8 * wc)
+    assert data['SEAT2'] == pytest.approx(expected_seat2, rel=5e-3)
+    x = _unweighted()
+    assert data['back']['aw_wc'] == pytest.approx(wc * 2.0 * np.sqrt(np.mean(x ** 2)), rel=5e-3)
+    assert data['base']['aw_wd'] == pytest.approx(wd * np.sqrt(np.mean(x ** 2)), rel=5e-3)
+
+    code, out, _ = _run(capsys, 'seat', '--bag', str(sine_bag), '--base-topic', '/floor/accel',
+                        '--seat-topic', '/seat/accel', '--json')
+    assert code == 0
+    data = json.loads(out)
+    assert list(data) == ['SEAT1', 'SEAT_vdv', 'base', 'seat']
+
+
+def test_seat_text_output_and_missing_topic(capsys, sine_bag):
+    code, out, _ = _run(capsys, 'seat', '--bag', str(sine_bag), '--base-topic', '/floor/accel',
+                        '--seat-topic', '/seat/accel')
+    assert code == 0 and 'SEAT1' in out
+    code, out, err = _run(capsys, 'seat', '--bag', str(sine_bag), '--base-topic', '/floor/accel',
+                          '--seat-topic', '/missing', '--json')
+    assert code == 2 and out == '' and '/missing' in err and '/seat/accel' in err
