@@ -51,7 +51,9 @@ def test_analogue_equals_tables_3_and_4_within_their_rounding(name):
     got = np.abs(analog_response(name, freqs)) * 1000.0
     for r, value in zip(rows, got):
         printed = float(r['printed_x1000'])
-        # half a unit of the last printed digit, plus 0.05 % for the float formula itself
+        # half a unit of the last printed digit, plus 0.05 %: 206 of the 208 cells are within
+        # the half unit alone; Wk 1.25 Hz (484 vs 484.55) and Wk 16 Hz (768 vs 768.70, the
+        # table's own dB column gives 769) are 0.1 % off in the standard's rounding.
         tol = _half_unit_of_last_digit(r['printed_x1000']) + 5e-4 * printed
         assert abs(value - printed) <= tol, (name, r['freq_hz'], value, printed, tol)
 

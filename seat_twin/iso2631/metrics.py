@@ -5,7 +5,7 @@ All functions take the **weighted** acceleration ``a_w(t)`` (m/s^2, uniformly sa
 
 - overall weighted rms ``a_w`` (6.2.1, eq. (1)): ``sqrt(mean(a_w^2))``, m/s^2;
 - crest factor (6.2.1): ``max|a_w| / a_w``;
-- running rms (6.3.1, eq. (2), exponential form, integration time ``tau = 1 s``)::
+- running rms (6.3.1, exponential form of eq. (2), integration time ``tau = 1 s``)::
 
       a_w(t0) = [ (1/tau) * integral_{-inf}^{t0} a_w(t)^2 exp((t - t0)/tau) dt ]^(1/2)
 
@@ -13,9 +13,9 @@ All functions take the **weighted** acceleration ``a_w(t)`` (m/s^2, uniformly sa
   ``e = exp(-1 / (fs tau))`` (exact for a^2 held constant over each sample interval, unit gain
   at 0 Hz, so a stationary signal settles at its rms), starting from ``m = 0`` at the first
   sample; :class:`RunningRms` carries ``m`` across chunks;
-- MTVV (6.3.1, eq. (3)): the maximum of the running rms over the record, m/s^2;
-- VDV (6.3.2, eq. (4)): ``(integral a_w^4 dt)^(1/4)`` = ``(sum a_w^4 / fs)^(1/4)``, m/s^1.75;
-- ratios (6.3.3, eqs. (5), (6)): ``MTVV / a_w`` and ``VDV / (a_w T^(1/4))``; above 1.5 and
+- MTVV (6.3.1): the maximum of the running rms over the record, m/s^2;
+- VDV (6.3.2): ``(integral a_w^4 dt)^(1/4)`` = ``(sum a_w^4 / fs)^(1/4)``, m/s^1.75;
+- ratios (6.3.3): ``MTVV / a_w`` and ``VDV / (a_w T^(1/4))``; above 1.5 and
   1.75 respectively the basic method may underestimate the effect of shocks and the additional
   method shall be reported as well.
 """
@@ -28,9 +28,9 @@ import numpy as np
 
 from seat_twin.errors import ParameterError, SignalError
 
-#: ISO 2631-1:1997 6.3.3 eq. (5): MTVV / a_w above this => additional method required.
+#: ISO 2631-1:1997 6.3.3: MTVV / a_w above this => additional method required.
 MTVV_RATIO_THRESHOLD = 1.5
-#: ISO 2631-1:1997 6.3.3 eq. (6): VDV / (a_w T^(1/4)) above this => additional method required.
+#: ISO 2631-1:1997 6.3.3: VDV / (a_w T^(1/4)) above this => additional method required.
 VDV_RATIO_THRESHOLD = 1.75
 #: ISO 2631-1:1997 6.3.1: integration time of the running rms recommended for MTVV, s.
 RUNNING_RMS_TAU_S = 1.0
@@ -108,7 +108,7 @@ def crest_factor(weighted) -> float:
 
 
 def vdv(weighted, fs_hz: float) -> float:
-    """Fourth-power vibration dose value, m/s^1.75 (ISO 2631-1:1997 6.3.2, eq. (4)).
+    """Fourth-power vibration dose value, m/s^1.75 (ISO 2631-1:1997 6.3.2).
 
     ``(sum a_w^4 / fs)^(1/4)`` over the whole record.
     """
@@ -118,7 +118,7 @@ def vdv(weighted, fs_hz: float) -> float:
 
 
 class RunningRms:
-    """Streaming running rms with exponential averaging (ISO 2631-1:1997 6.3.1, eq. (2)).
+    """Streaming running rms, exponential averaging (ISO 2631-1:1997 6.3.1, eq. (2)).
 
     Args:
         fs_hz: sample rate, Hz.
@@ -173,7 +173,7 @@ def running_rms(weighted, fs_hz: float, tau_s: float = RUNNING_RMS_TAU_S) -> np.
 
 
 def mtvv(weighted, fs_hz: float, tau_s: float = RUNNING_RMS_TAU_S) -> float:
-    """Maximum transient vibration value, m/s^2 (ISO 2631-1:1997 6.3.1, eq. (3))."""
+    """Maximum transient vibration value, m/s^2 (ISO 2631-1:1997 6.3.1)."""
     return float(np.max(running_rms(weighted, fs_hz, tau_s)))
 
 

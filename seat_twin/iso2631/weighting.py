@@ -32,7 +32,7 @@ delay that leaves rms, running rms, MTVV, VDV, crest factor and SEAT unchanged. 
 ``scipy.signal.sosfilt``; nothing is hand-rolled.
 
 Measured error, max over 0.5-80 Hz (400 log-spaced points) of ``| |H_d| / |H_a| - 1 |``, and
-of the phase difference after removing the delay; ``python -m seat_twin.iso2631.weighting``::
+of the phase difference after removing the delay; ``python -m seat_twin.iso2631``::
 
     fs [Hz]   Wk, Wd, Wc, We, Wb      Wj          Wf 0.5-80 Hz   Wf 0.02-4 Hz
     200       30 %    (22 deg)        10 %        78 %           0.67 %
@@ -389,25 +389,3 @@ def apply_weighting(signal_values, fs_hz: float, name: str) -> np.ndarray:
 
     x = check_signal(signal_values, 'signal')
     return WeightingFilter(name, fs_hz).process(x)
-
-
-def _print_error_table() -> None:  # pragma: no cover - documentation helper
-    rates = (200.0, 300.0, 500.0, 1000.0)
-    print('max |digital|/|analogue| - 1 over 0.5-80 Hz (and phase, deg, delay removed)')
-    for name in weighting_names():
-        cells = []
-        for fs in rates:
-            e = digital_error(name, fs)
-            cells.append(f'{fs:5.0f} Hz {100 * e["max_rel_magnitude_error"]:7.3f} % '
-                         f'{e["max_phase_error_deg"]:5.2f} deg')
-        print(f'{name}: ' + ' | '.join(cells))
-    for fs in rates:
-        e = digital_error('Wf', fs, 0.02, 4.0)
-        print(f'Wf over 0.02-4 Hz at {fs:g} Hz: {100 * e["max_rel_magnitude_error"]:.4f} %')
-    for fs in (500.0, 1000.0):
-        e = digital_error('Wd', fs, equalise=False)
-        print(f'Wd without equaliser at {fs:g} Hz: {100 * e["max_rel_magnitude_error"]:.3f} %')
-
-
-if __name__ == '__main__':  # pragma: no cover
-    _print_error_table()
