@@ -1,0 +1,501 @@
+"""H1 apparent-mass estimation from a shaker test (Fleury & Mistrot 2006, §3.1).
+
+The lab measures the force transmitted by the seat frame to the seat + subject (force sensor
+on the seat frame, N) and the acceleration acting on the subject (seat accelerometer between
+cushion and buttocks, m/s²) under random fore-and-aft vibration (0.5–8 Hz, 1.2 m/s² rms). The
+complex transfer function force/acceleration is the apparent mass [kg]; the seat-alone apparent
+mass, measured in a second run without the subject, is subtracted in real and imaginary parts.
+
+Estimator
+---------
+H1 = Ŝ_aF / Ŝ_aa (cross-spectrum acceleration→force over the acceleration auto-spectrum,
+``scipy.signal.csd`` / ``welch``), unbiased by noise on the force channel (noise on the
+acceleration biases it low by Ŝ_aa/(Ŝ_aa + Ŝ_nn)). Welch settings, fixed and reported:
+
+- segment length ``nperseg = round(fs / resolution_hz)`` (default resolution 0.1 Hz, i.e. 10 s
+  segments), periodic Hann window, 50 % overlap, constant (mean) detrend per segment,
+  one-sided density scaling (which cancels in H1 and coherence);
+- ``n_segments`` averages; the *effective* number of independent averages is
+  ``n_eff = K / (1 + 2 Σ_j (1 − j/K) c_j²)`` with c_j the window overlap correlation
+  (Welch 1967; Hann at 50 %: c_1 = 1/6, n_eff ≈ 0.95 K).
+
+Coherence γ² = |Ŝ_aF|² / (Ŝ_aa Ŝ_FF). The random error of the complex estimate is
+E|Ĥ − H|² ≈ (1 − γ²) |H|² / (γ² (n_eff − 1)) (Bendat & Piersol, *Random Data*, §9.2, with the
+residual-spectrum bias correction n → n − 1); it is returned per bin as ``variance`` [kg²]
+and drives the coherence weighting of the fit (:mod:`seat_twin.identify.fit`).
+
+Adjacent frequency bins are *not* independent: with a Hann window the DFT coefficients of
+neighbouring bins correlate by 2/3 (bins two apart: 1/6), so the errors of H1 (a product of two
+such coefficients) correlate by (2/3)² = 4/9 and 1/36. :func:`bin_error_correlation` returns
+these coefficients for the window in use; the fit uses them for its standard errors.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any, Sequence
+
+import numpy as np
+
+from seat_twin.errors import ParameterError, SignalError
+
+log = logging.getLogger(__name__)
+
+#: Default Welch settings (see module docstring).
+DEFAULT_RESOLUTION_HZ = 0.05
+DEFAULT_OVERLAP = 0.5
+DEFAULT_WINDOW = 'hann'
+DEFAULT_MIN_AVERAGES = 8
+#: The excitation band is where the acceleration PSD is within this many dB of its peak.
+EXCITATION_THRESHOLD_DB = 20.0
+#: The paper's lab band (§3.1), Hz.
+LAB_BAND_HZ = (0.5, 8.0)
+
+
+@dataclass(frozen=True)
+class WelchSettings:
+    """Welch averaging used for H1 (all derived from fs and the requested resolution).
+
+    Attributes
+    ----------
+    fs_hz : sample rate [Hz]
+    nperseg : segment length [samples]
+    noverlap : overlap [samples]
+    window : scipy window name
+    n_segments : number of averaged segments K
+    n_eff : effective number of independent averages (overlap-corrected)
+    resolution_hz : bin spacing fs / nperseg [Hz]
+    """
+
+    fs_hz: float
+    nperseg: int
+    noverlap: int
+    window: str
+    n_segments: int
+    n_eff: float
+    resolution_hz: float
+
+    def as_dict(self) -> dict[str, Any]:
+        return {'fs_hz': self.fs_hz, 'nperseg': self.nperseg, 'noverlap': self.noverlap,
+                'window': self.window, 'n_segments': self.n_segments, 'n_eff': self.n_eff,
+                'resolution_hz': self.resolution_hz,
+                'segment_s': self.nperseg / self.fs_hz, 'overlap': self.noverlap / self.nperseg,
+                'detrend': 'constant', 'scaling': 'density'}
+
+
+@dataclass(frozen=True)
+class ApparentMassEstimate:
+    """Measured complex apparent mass over the analysis band.
+
+    Attributes
+    ----------
+    freq_hz : (n,) bin frequencies inside the band [Hz]
+    apparent_mass : (n,) complex F/a [kg] (seat-alone subtracted when ``seat`` is set)
+    coherence : (n,) γ² of the subject run [1]
+    variance : (n,) E|Ĥ − H|² [kg²] (sum of both runs' variances after subtraction)
+    welch : the Welch settings of the subject run
+    band_hz : (low, high) requested band [Hz]
+    excitation_hz : (low, high) where the acceleration PSD is within 20 dB of its peak [Hz]
+    accel_rms : rms of the acceleration record [m/s²]
+    seat : the seat-alone estimate that was subtracted (None if none)
+    source : free-form description (bag, topics)
+    """
+
+    freq_hz: np.ndarray
+    apparent_mass: np.ndarray
+    coherence: np.ndarray
+    variance: np.ndarray
+    welch: WelchSettings
+    band_hz: tuple[float, float]
+    excitation_hz: tuple[float, float]
+    accel_rms: float
+    seat: 'ApparentMassEstimate | None' = None
+    source: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def magnitude(self) -> np.ndarray:
+        """|F/a| [kg]."""
+        return np.abs(self.apparent_mass)
+
+    @property
+    def phase_deg(self) -> np.ndarray:
+        """Phase of F/a [deg], positive = force leads the acceleration."""
+        return np.degrees(np.angle(self.apparent_mass))
+
+    @property
+    def std(self) -> np.ndarray:
+        """Standard deviation of the complex estimate sqrt(E|Ĥ − H|²) [kg]."""
+        return np.sqrt(self.variance)
+
+    @property
+    def bin_correlation(self) -> np.ndarray:
+        """Correlation of the errors of bins k and k + j, j = 0, 1, 2, … (see module doc)."""
+        return bin_error_correlation(self.welch.window, self.welch.nperseg)
+
+    def summary(self) -> dict[str, Any]:
+        """Headline numbers: peak magnitude and its frequency, the low-band mass, coherence."""
+        i = int(np.argmax(self.magnitude))
+        return {
+            'peak_kg': float(self.magnitude[i]), 'peak_hz': float(self.freq_hz[i]),
+            'phase_at_peak_deg': float(self.phase_deg[i]),
+            'first_bin_kg': float(self.magnitude[0]), 'first_bin_hz': float(self.freq_hz[0]),
+            'min_coherence': float(np.min(self.coherence)),
+            'median_coherence': float(np.median(self.coherence)),
+        }
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (arrays as lists)."""
+        out = {
+            'band_hz': list(self.band_hz), 'excitation_hz': list(self.excitation_hz),
+            'accel_rms': self.accel_rms, 'welch': self.welch.as_dict(),
+            'seat_subtracted': self.seat is not None,
+            'summary': self.summary(), 'source': self.source,
+            'freq_hz': self.freq_hz, 'magnitude_kg': self.magnitude,
+            'phase_deg': self.phase_deg, 'real_kg': self.apparent_mass.real,
+            'imag_kg': self.apparent_mass.imag, 'coherence': self.coherence,
+            'std_kg': self.std,
+        }
+        if self.seat is not None:
+            out['seat'] = {'summary': self.seat.summary(), 'source': self.seat.source,
+                           'welch': self.seat.welch.as_dict(),
+                           'mean_mass_kg': float(np.mean(self.seat.apparent_mass.real))}
+        return out
+
+
+# ----------------------------------------------------------------------------- helpers
+def effective_averages(window: str, nperseg: int, noverlap: int, n_segments: int) -> float:
+    """Effective number of independent averages of a Welch estimate (Welch 1967, eq. for
+    overlapped segments): K / (1 + 2 Σ_{j≥1} (1 − j/K) c_j²), c_j = Σ w[n] w[n + jD] / Σ w²."""
+    from scipy.signal import get_window
+
+    w = get_window(window, nperseg)
+    step = nperseg - noverlap
+    norm = float(np.sum(w * w))
+    k = n_segments
+    acc = 0.0
+    j = 1
+    while j < k and j * step < nperseg:
+        c = float(np.sum(w[:nperseg - j * step] * w[j * step:])) / norm
+        acc += (1.0 - j / k) * c * c
+        j += 1
+    return k / (1.0 + 2.0 * acc)
+
+
+def bin_error_correlation(window: str, nperseg: int, max_lag: int = 8) -> np.ndarray:
+    """Correlation coefficients ρ_j of the H1 errors of bins k and k + j (j = 0 … max_lag).
+
+    For white noise, the DFT coefficients of one windowed segment at bins k and k + j
+    correlate by c_j = |Σ w² e^{−2πi j n/N}| / Σ w²; the H1 error is a cross-spectrum of two
+    independent such signals (excitation and noise), whose bin-to-bin correlation is c_j².
+    Hann: ρ = [1, 4/9, 1/36, 0, …]. Assumes excitation and noise spectra flat over a few bins.
+    """
+    from scipy.signal import get_window
+
+    w2 = get_window(window, nperseg) ** 2
+    n = np.arange(nperseg)
+    rho = np.array([abs(np.sum(w2 * np.exp(-2j * np.pi * j * n / nperseg))) / np.sum(w2)
+                    for j in range(max_lag + 1)]) ** 2
+    rho[rho < 1e-12] = 0.0
+    return rho
+
+
+def parse_band(text: str | Sequence[float] | None, option: str = '--band'
+               ) -> tuple[float, float]:
+    """``"0.5:8"`` (or a pair) -> (0.5, 8.0) Hz; ParameterError naming ``option`` if bad."""
+    if text is None:
+        return LAB_BAND_HZ
+    if isinstance(text, str):
+        parts = text.replace(',', ':').split(':')
+        if len(parts) != 2:
+            raise ParameterError(f'{option}: expected LOW:HIGH in Hz (e.g. 0.5:8), got {text!r}')
+        try:
+            lo, hi = float(parts[0]), float(parts[1])
+        except ValueError:
+            raise ParameterError(f'{option}: expected LOW:HIGH in Hz (e.g. 0.5:8), '
+                                 f'got {text!r}') from None
+    else:
+        lo, hi = (float(v) for v in text)
+    if not (math.isfinite(lo) and math.isfinite(hi)) or lo <= 0 or hi <= lo:
+        raise ParameterError(f'{option}: need 0 < LOW < HIGH Hz, got {lo}:{hi}')
+    return lo, hi
+
+
+def welch_settings(n_samples: int, fs_hz: float, resolution_hz: float = DEFAULT_RESOLUTION_HZ,
+                   *, overlap: float = DEFAULT_OVERLAP, window: str = DEFAULT_WINDOW,
+                   min_averages: int = DEFAULT_MIN_AVERAGES, what: str = 'record'
+                   ) -> WelchSettings:
+    """Segment the record for a bin spacing ``resolution_hz``; SignalError if too short.
+
+    Raises
+    ------
+    ParameterError : resolution/overlap/min_averages out of range.
+    SignalError : fewer than ``min_averages`` segments fit in the record (message names
+        ``what``, the duration found and the duration needed).
+    """
+    if not (math.isfinite(resolution_hz) and resolution_hz > 0):
+        raise ParameterError(f'resolution must be > 0 Hz, got {resolution_hz}')
+    if not 0.0 <= overlap < 1.0:
+        raise ParameterError(f'overlap must be in [0, 1), got {overlap}')
+    if min_averages < 1:
+        raise ParameterError(f'min_averages must be >= 1, got {min_averages}')
+    nperseg = int(round(fs_hz / resolution_hz))
+    if nperseg < 8:
+        raise ParameterError(f'resolution {resolution_hz} Hz at {fs_hz:g} Hz gives segments of '
+                             f'{nperseg} samples; use a finer resolution')
+    noverlap = int(round(overlap * nperseg))
+    step = nperseg - noverlap
+    k = 0 if n_samples < nperseg else 1 + (n_samples - nperseg) // step
+    if k < min_averages:
+        need_s = (nperseg + (min_averages - 1) * step) / fs_hz
+        raise SignalError(
+            f'{what}: {n_samples / fs_hz:.1f} s at {fs_hz:g} Hz is too short for a '
+            f'{fs_hz / nperseg:g} Hz resolution ({nperseg / fs_hz:g} s segments): {k} Welch '
+            f'average(s), at least {min_averages} needed, i.e. a record of {need_s:.1f} s or '
+            f'more (or a coarser resolution)')
+    return WelchSettings(fs_hz=float(fs_hz), nperseg=nperseg, noverlap=noverlap, window=window,
+                         n_segments=int(k),
+                         n_eff=effective_averages(window, nperseg, noverlap, int(k)),
+                         resolution_hz=float(fs_hz) / nperseg)
+
+
+def _check_array(x, name: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float)
+    if a.ndim != 1:
+        raise SignalError(f'{name}: expected a 1-D array, got shape {a.shape}')
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        raise SignalError(f'{name}: {bad.size} non-finite sample(s), first at index {bad[0]}')
+    return a
+
+
+def excitation_band(freq_hz: np.ndarray, psd: np.ndarray,
+                    threshold_db: float = EXCITATION_THRESHOLD_DB) -> tuple[float, float]:
+    """(low, high) [Hz]: lowest and highest bins whose PSD is within ``threshold_db`` of the
+    peak (DC bin ignored)."""
+    p = np.asarray(psd, dtype=float).copy()
+    p[freq_hz <= 0] = 0.0
+    top = float(np.max(p))
+    if not top > 0:
+        return (math.nan, math.nan)
+    on = np.flatnonzero(p >= top * 10.0 ** (-threshold_db / 10.0))
+    return float(freq_hz[on[0]]), float(freq_hz[on[-1]])
+
+
+# ----------------------------------------------------------------------------- estimation
+def h1_apparent_mass(force, accel, fs_hz: float, band_hz=LAB_BAND_HZ, *,
+                     resolution_hz: float = DEFAULT_RESOLUTION_HZ,
+                     overlap: float = DEFAULT_OVERLAP, window: str = DEFAULT_WINDOW,
+                     min_averages: int = DEFAULT_MIN_AVERAGES,
+                     force_name: str = 'force', accel_name: str = 'acceleration',
+                     check_excitation: bool = True) -> ApparentMassEstimate:
+    """H1 estimate of the apparent mass F/a [kg] over ``band_hz``.
+
+    Parameters
+    ----------
+    force : (N,) force measured by the sensor under the seat frame [N], + forward.
+    accel : (N,) acceleration acting on the subject (seat accelerometer) [m/s²], sampled on
+        the same clock as ``force``.
+    fs_hz : sample rate [Hz].
+    band_hz : (low, high) analysis band [Hz]; must lie inside the excitation and above two
+        frequency bins.
+    resolution_hz : bin spacing [Hz] (sets the Welch segment length).
+    overlap, window, min_averages : Welch settings (module docstring).
+    force_name, accel_name : how error messages name the two channels (topic names).
+    check_excitation : refuse a band reaching outside the excitation (acceleration PSD more
+        than 20 dB under its peak).
+
+    Returns
+    -------
+    ApparentMassEstimate (no seat subtraction; see :func:`subtract_seat`).
+
+    Raises
+    ------
+    SignalError : mismatched lengths, non-finite samples, record too short, band outside the
+        excitation; ParameterError : bad band or Welch settings.
+    """
+    from scipy.signal import csd, welch
+
+    f_ = _check_array(force, force_name)
+    a_ = _check_array(accel, accel_name)
+    if f_.shape != a_.shape:
+        raise SignalError(f'{force_name} ({f_.size} samples) and {accel_name} ({a_.size} '
+                          'samples) must have the same length on one clock')
+    if not (math.isfinite(fs_hz) and fs_hz > 0):
+        raise ParameterError(f'sample rate must be > 0 Hz, got {fs_hz}')
+    lo, hi = parse_band(band_hz)
+    ws = welch_settings(a_.size, fs_hz, resolution_hz, overlap=overlap, window=window,
+                        min_averages=min_averages, what=f'{accel_name} / {force_name}')
+    df = ws.resolution_hz
+    if hi > fs_hz / 2.0 - df:
+        raise ParameterError(f'--band high edge {hi:g} Hz is at or above the Nyquist frequency '
+                             f'{fs_hz / 2:g} Hz of {accel_name}')
+    if lo < 2.0 * df - 1e-12:
+        raise SignalError(f'--band low edge {lo:g} Hz is below two frequency bins '
+                          f'(resolution {df:g} Hz); a longer record with a finer resolution is '
+                          f'needed to resolve it')
+    kw = dict(fs=fs_hz, window=window, nperseg=ws.nperseg, noverlap=ws.noverlap,
+              detrend='constant', scaling='density')
+    freq, p_aa = welch(a_, **kw)
+    _, p_ff = welch(f_, **kw)
+    _, p_af = csd(a_, f_, **kw)       # conj(A)·F: H1 = P_aF / P_aa
+    exc = excitation_band(freq, p_aa)
+    if not math.isfinite(exc[0]):
+        raise SignalError(f'{accel_name}: no excitation (zero acceleration)')
+    if check_excitation and (lo < exc[0] - 1e-9 or hi > exc[1] + 1e-9):
+        raise SignalError(
+            f'--band {lo:g}:{hi:g} Hz reaches outside the excitation of {accel_name}, which '
+            f'spans {exc[0]:g}-{exc[1]:g} Hz (acceleration PSD within '
+            f'{EXCITATION_THRESHOLD_DB:g} dB of its peak); choose a band inside it')
+    sel = (freq >= lo - 1e-9) & (freq <= hi + 1e-9)
+    if np.count_nonzero(sel) < 2:
+        raise SignalError(f'--band {lo:g}:{hi:g} Hz holds fewer than 2 bins at {df:g} Hz')
+    h = p_af[sel] / p_aa[sel]
+    denom = p_aa[sel] * p_ff[sel]
+    coh = np.where(denom > 0, np.abs(p_af[sel]) ** 2 / np.where(denom > 0, denom, 1.0), 0.0)
+    coh = np.clip(coh, 0.0, 1.0)
+    var = _h1_variance(h, coh, ws.n_eff)
+    return ApparentMassEstimate(
+        freq_hz=freq[sel], apparent_mass=h, coherence=coh, variance=var, welch=ws,
+        band_hz=(lo, hi), excitation_hz=exc, accel_rms=float(np.std(a_)),
+        source={'force': force_name, 'accel': accel_name, 'n_samples': int(a_.size)})
+
+
+def _h1_variance(h: np.ndarray, coh: np.ndarray, n_eff: float) -> np.ndarray:
+    """E|Ĥ − H|² ≈ (1 − γ²)/γ² |H|² / (n_eff − 1), floored so weights stay finite."""
+    g = np.clip(coh, 1e-6, 1.0 - 1e-12)
+    var = (1.0 - g) / g * np.abs(h) ** 2 / max(n_eff - 1.0, 1.0)
+    floor = (1e-9 * np.max(np.abs(h))) ** 2
+    return np.maximum(var, floor)
+
+
+def subtract_seat(subject: ApparentMassEstimate, seat: ApparentMassEstimate
+                  ) -> ApparentMassEstimate:
+    """Subject apparent mass = (seat + subject) − seat alone, in real and imaginary parts (§3.1).
+
+    The seat-alone estimate is interpolated (linearly, real and imaginary parts) onto the
+    subject's bins when the grids differ; its band must cover the subject's. Variances add.
+
+    Raises
+    ------
+    SignalError : the seat-alone run does not cover the subject's band.
+    """
+    f = subject.freq_hz
+    fs = seat.freq_hz
+    tol = 1e-9 + 0.5 * seat.welch.resolution_hz
+    if fs[0] > f[0] + tol or fs[-1] < f[-1] - tol:
+        raise SignalError(f'seat-alone run ({seat.source.get("bag", "?")}) covers '
+                          f'{fs[0]:g}-{fs[-1]:g} Hz, not the subject band {f[0]:g}-{f[-1]:g} Hz')
+    if fs.shape == f.shape and np.allclose(fs, f, rtol=0, atol=1e-9):
+        hs, vs = seat.apparent_mass, seat.variance
+    else:
+        hs = np.interp(f, fs, seat.apparent_mass.real) + 1j * np.interp(
+            f, fs, seat.apparent_mass.imag)
+        vs = np.interp(f, fs, seat.variance)
+        log.info('seat-alone apparent mass interpolated from %d to %d bins', fs.size, f.size)
+    return replace(subject, apparent_mass=subject.apparent_mass - hs,
+                   variance=subject.variance + vs, seat=seat)
+
+
+# ----------------------------------------------------------------------------- bag series
+def align_channels(accel, force) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Check that two :class:`seat_twin.bags.io.Series` were sampled on one clock and return
+    ``(accel_values, force_values, fs_hz, t0_ns)`` over their common span.
+
+    Both must be uniformly sampled at the same rate (within 0.1 %) with stamps that coincide
+    (to 1 % of a period) once whole-sample start offsets are trimmed.
+
+    Raises
+    ------
+    SignalError : bad samples (non-finite, repeated or backward stamps), different rates,
+        non-uniform sampling, stamps that do not coincide; each names the topics.
+    """
+    for s in (accel, force):
+        s.validate(min_samples=16)
+    fa, ff = accel.fs_hz, force.fs_hz
+    if abs(fa - ff) > 1e-3 * max(fa, ff):
+        raise SignalError(f'{accel.topic} is sampled at {fa:g} Hz and {force.topic} at {ff:g} '
+                          'Hz: the apparent mass needs force and acceleration on one '
+                          'acquisition clock (same rate and stamps)')
+    period = 1e9 / fa
+    for s in (accel, force):
+        d = np.diff(s.t_ns).astype(float)
+        bad = np.flatnonzero(np.abs(d - period) > 0.05 * period)
+        if bad.size:
+            i = int(bad[0])
+            raise SignalError(f'{s.path}: topic {s.topic!r} is not uniformly sampled: '
+                              f'{bad.size} interval(s) differ from {period * 1e-6:g} ms by more '
+                              f'than 5 %, first between samples {i} and {i + 1} '
+                              f'({d[i] * 1e-6:g} ms); Welch spectra need a uniform record')
+    ta, tf = accel.t_ns, force.t_ns
+    offset = float(tf[0] - ta[0]) / period
+    shift = int(round(offset))
+    if abs(offset - shift) > 0.01:
+        raise SignalError(f'stamps of {force.topic} and {accel.topic} differ by '
+                          f'{(tf[0] - ta[0]) * 1e-6:.3f} ms ({offset:.2f} samples), not a whole '
+                          'number of samples: the channels were not sampled simultaneously')
+    ia, if_ = (shift, 0) if shift >= 0 else (0, -shift)
+    n = min(ta.size - ia, tf.size - if_)
+    if n < 16:
+        raise SignalError(f'{force.topic} and {accel.topic} overlap by {max(n, 0)} samples only')
+    dt = np.abs(ta[ia:ia + n] - tf[if_:if_ + n]).astype(float)
+    if np.max(dt) > 0.01 * period:
+        i = int(np.argmax(dt > 0.01 * period))
+        raise SignalError(f'stamps of {force.topic} and {accel.topic} drift apart: '
+                          f'{dt[i] * 1e-6:.3f} ms at common sample {i}; record both on one clock')
+    if ia or if_ or n != ta.size or n != tf.size:
+        log.info('aligned %s and %s on %d common samples (trimmed %d / %d at the start)',
+                 accel.topic, force.topic, n, ia, if_)
+    return (accel.values[ia:ia + n], force.values[if_:if_ + n], fa, int(ta[ia]))
+
+
+def apparent_mass_from_bag(path, accel_topic: str, force_topic: str, band_hz=LAB_BAND_HZ, *,
+                           accel_field: str = 'accel.linear.x', force_field: str = 'force.x',
+                           resolution_hz: float = DEFAULT_RESOLUTION_HZ,
+                           seat_bag=None, seat_accel_topic: str | None = None,
+                           seat_force_topic: str | None = None,
+                           min_averages: int = DEFAULT_MIN_AVERAGES) -> ApparentMassEstimate:
+    """Apparent mass [kg] of a shaker-test bag, optionally minus a seat-alone bag (§3.1).
+
+    Parameters
+    ----------
+    path : bag with the subject run.
+    accel_topic, force_topic : AccelStamped / Imu topic of the seat accelerometer [m/s²] and
+        WrenchStamped topic of the seat-frame force sensor [N].
+    band_hz : analysis band [Hz].
+    accel_field, force_field : fields read (``accel.linear.x`` is also accepted for Imu).
+    resolution_hz : bin spacing [Hz].
+    seat_bag : bag of the seat-alone run (same topics unless ``seat_*_topic`` given).
+
+    Raises
+    ------
+    BagError : missing bag/topic/field. SignalError : see :func:`align_channels`,
+        :func:`h1_apparent_mass`.
+    """
+    from seat_twin.bags.io import read_many
+
+    est = _one_bag(read_many, path, accel_topic, force_topic, accel_field, force_field,
+                   band_hz, resolution_hz, min_averages)
+    if seat_bag is None:
+        return est
+    seat = _one_bag(read_many, seat_bag, seat_accel_topic or accel_topic,
+                    seat_force_topic or force_topic, accel_field, force_field,
+                    est.band_hz, resolution_hz, min_averages)
+    return subtract_seat(est, seat)
+
+
+def _one_bag(read_many, path, accel_topic, force_topic, accel_field, force_field, band_hz,
+             resolution_hz, min_averages) -> ApparentMassEstimate:
+    acc, frc = read_many(path, [(accel_topic, accel_field), (force_topic, force_field)])
+    a, f, fs, t0 = align_channels(acc, frc)
+    est = h1_apparent_mass(f, a, fs, band_hz, resolution_hz=resolution_hz,
+                           min_averages=min_averages, force_name=f'{force_topic} ({path})',
+                           accel_name=f'{accel_topic} ({path})')
+    return replace(est, source={**est.source, 'bag': str(path), 'accel_topic': accel_topic,
+                                'force_topic': force_topic, 'start_ns': t0})
+
+
+__all__ = ['ApparentMassEstimate', 'WelchSettings', 'h1_apparent_mass', 'subtract_seat',
+           'apparent_mass_from_bag', 'align_channels', 'welch_settings', 'effective_averages',
+           'bin_error_correlation', 'excitation_band', 'parse_band', 'LAB_BAND_HZ',
+           'DEFAULT_RESOLUTION_HZ']
