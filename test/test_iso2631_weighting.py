@@ -13,9 +13,9 @@ import pytest
 from scipy import signal
 
 from seat_twin.errors import ParameterError, SignalError
-from seat_twin.iso2631 import (WeightingFilter, analog_response, apply_weighting,
-                               digital_delay_samples, digital_sos, weighted_rms,
-                               weighting_names, weighting_parameters)
+from seat_twin.iso2631 import (WeightingFilter, analog_response, analog_sections,
+                               apply_weighting, digital_delay_samples, digital_sos,
+                               weighted_rms, weighting_names, weighting_parameters)
 
 TABLE_FILE = Path(__file__).resolve().parent / 'data' / 'iso2631_tables_3_4.csv'
 ISO_2631_1_NAMES = ('Wk', 'Wd', 'Wf', 'Wc', 'We', 'Wj')
@@ -196,3 +196,27 @@ def test_nan_chunk_leaves_streaming_state_untouched():
         filt.process(np.array([1.0, np.nan]))
     b = filt.process(x[1000:])
     np.testing.assert_allclose(np.concatenate([a, b]), ref, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize('fs', [500.0, 1000.0])
+@pytest.mark.parametrize('name', ['Wd', 'Wc', 'Wk'])
+def test_digital_output_matches_continuous_time_simulation(name, fs):
+    # Independent method: scipy.signal.lsim of the analogue W(s) (Annex A) on a random input
+    # band-limited to 30 Hz. After the digital filter's pure delay the two outputs agree
+    # sample by sample (both time-domain paths, phase included).
+    n = int(20 * fs)
+    rng = np.random.default_rng(1)
+    u = signal.sosfilt(signal.butter(4, 30.0, fs=fs, output='sos'), rng.normal(size=n))
+    num, den = np.array([1.0]), np.array([1.0])
+    for b, a in analog_sections(name):
+        num, den = np.polymul(num, b), np.polymul(den, a)
+    _, y_analogue, _ = signal.lsim((num, den), u, np.arange(n) / fs)
+    y_digital = apply_weighting(u, fs, name)
+    d = digital_delay_samples(name, fs)
+    steady = slice(int(2 * fs), n - d)
+    diff = y_digital[d:][steady] - y_analogue[:n - d][steady]
+    rms_analogue = np.sqrt(np.mean(y_analogue[steady] ** 2))
+    # phase error of the bilinear design (<= 5.3 deg at 80 Hz, ~3 deg at 30 Hz for fs = 500)
+    # is what is left sample by sample: 2.6 % at 500 Hz, 0.65 % at 1000 Hz measured
+    assert np.sqrt(np.mean(diff ** 2)) < (0.03 if fs < 1000 else 0.01) * rms_analogue
+    assert weighted_rms(y_digital) == pytest.approx(weighted_rms(y_analogue), rel=5e-3)
