@@ -1,0 +1,32 @@
+"""``seat-twin demo``: the main job (``make demo``): the node graph on the default bag.
+
+Starts excitation, twin, seat and constraints as separate ROS 2 processes (as
+``seat-twin launch``), replays the bundled default ride ``bags/niae_ride_10kmh`` (36 s) in real
+time so the whole run takes about a minute, and ends with the SEAT summary and the constraint
+verdict. If the graph cannot start (no ROS, a node failing) it fails loudly with exit code 2; it
+never falls back to an offline computation.
+"""
+from __future__ import annotations
+
+
+def register(subparsers) -> None:
+    """Add the ``demo`` subcommand."""
+    from seat_twin.cli.launch import add_graph_arguments
+
+    p = subparsers.add_parser(
+        'demo', help='run the node graph on the default bag and print the SEAT summary',
+        description='The main job: the twin graph (excitation, twin, seat, constraints as '
+                    'separate processes) on the bundled default ride, about one minute, ending '
+                    'with the SEAT summary. Fails loudly if the graph cannot run.')
+    p.add_argument('--rate', type=float, default=1.0, metavar='R',
+                   help='replay speed factor (default 1.0: 36 s of data in real time)')
+    p.add_argument('--bag', default=None, metavar='PATH', help='another excitation bag')
+    add_graph_arguments(p)
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from seat_twin.cli.launch import options_from_args, run_graph
+
+    opts = options_from_args(args, rig=False, duration_s=None)
+    return run_graph(opts, args.json)

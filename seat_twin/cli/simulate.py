@@ -1,0 +1,181 @@
+"""``seat-twin simulate``: the twin offline, as fast as possible, on a recorded excitation.
+
+``seat-twin simulate --bag PATH [--topic /floor/accel] [--params FILE] [-p name=value ...]
+[--out OUT] [--json]``
+
+The same pieces as the live graph, in one process and without ROS: the input policy of the
+``twin`` node (:class:`seat_twin.graph.guard.InputGuard`: NaN samples held, gaps counted, stamps
+going backwards dropped, restarts reset the stepper), the stepper
+(:class:`seat_twin.model.stepper.TwinStepper`) and the ``seat`` node's evaluation
+(:class:`seat_twin.graph.evaluation.SourceEvaluator`: base = excitation, seat = lower body,
+back = upper body). The JSON has the keys of ``seat-twin seat --json``: ``SEAT1``, ``SEAT2``,
+``SEAT_vdv``, ``base: {aw_wd, aw_wc}``, ``seat: {aw_wd}``, ``back: {aw_wc}``.
+
+``--out OUT`` writes the outputs as a bag (rosbag2, MCAP) with the graph's topic names:
+``/excitation`` (AccelStamped, the samples integrated), ``/twin/seat_accel``,
+``/twin/lower_body_accel``, ``/twin/upper_body_accel`` (AccelStamped),
+``/twin/suspension_travel`` (Vector3Stamped, x = m), ``/twin/seat_force``,
+``/twin/backrest_force`` (WrenchStamped, force.x N).
+"""
+from __future__ import annotations
+
+import logging
+
+log = logging.getLogger('seat_twin.simulate')
+
+DEFAULT_TOPIC = '/floor/accel'
+DEFAULT_FIELD = 'accel.linear.x'
+
+
+def register(subparsers) -> None:
+    """Add the ``simulate`` subcommand."""
+    p = subparsers.add_parser(
+        'simulate', help='run the twin offline on a bag (same code as the graph) and report SEAT',
+        description='Run the nonlinear twin offline, as fast as possible, on the floor '
+                    'acceleration of a bag, with the twin node\'s input policy and the seat '
+                    'node\'s ISO 2631 evaluation. Prints SEAT1, SEAT2, SEAT_vdv and the weighted '
+                    'rms (same JSON keys as seat-twin seat).')
+    p.add_argument('--bag', required=True, metavar='PATH', help='rosbag2 directory or .mcap')
+    p.add_argument('--topic', default=DEFAULT_TOPIC, metavar='TOPIC',
+                   help=f'excitation topic (AccelStamped or Imu; default {DEFAULT_TOPIC})')
+    p.add_argument('--field', default=DEFAULT_FIELD, metavar='FIELD',
+                   help=f'excitation axis (default {DEFAULT_FIELD}, fore-and-aft)')
+    p.add_argument('--params', default=None, metavar='FILE',
+                   help='ROS 2 parameters file with a twin section (e.g. config/twin_default.yaml)')
+    p.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
+                   help='override one twin parameter, e.g. -p suspension.stiffness=3400 '
+                        '(repeatable)')
+    p.add_argument('--nan-policy', default='hold', choices=('hold', 'skip'),
+                   help='non-finite excitation samples: hold the last value (default, as the '
+                        'twin node) or skip them')
+    p.add_argument('--out', default=None, metavar='OUT', help='write the outputs to this bag')
+    p.add_argument('--json', action='store_true', help='print one JSON object on stdout')
+    p.set_defaults(func=run)
+
+
+def parse_overrides(items: list[str]) -> dict:
+    """``['suspension.stiffness=3400', ...]`` -> flat dict, values coerced by the table."""
+    from seat_twin.errors import ParameterError
+    from seat_twin.model.params import coerce
+
+    out = {}
+    for item in items:
+        if '=' not in item:
+            raise ParameterError(f'-p {item!r}: expected NAME=VALUE, e.g. '
+                                 f'suspension.stiffness=3400')
+        name, value = item.split('=', 1)
+        name = name.strip()
+        out[name] = coerce(name, value.strip(), source='-p')
+    return out
+
+
+def load_params(params_file: str | None, overrides: list[str]):
+    """TwinParams from an optional parameters file plus ``-p`` overrides."""
+    from seat_twin.model.params import TwinParams, params_from_file
+
+    flat = parse_overrides(overrides)
+    if params_file:
+        return params_from_file(params_file, 'twin', **flat)
+    return TwinParams.from_flat(flat, source='-p')
+
+
+def simulate_series(params, t_ns, values, *, nan_policy: str = 'hold', fs_hz: float | None = None):
+    """Run stamped excitation samples through the twin's guard, stepper and evaluation.
+
+    Returns a dict with ``t_ns`` (samples integrated), ``floor`` (values integrated),
+    ``output`` (StepOutput), ``evaluator`` (SourceEvaluator), ``guard`` (InputGuard).
+    """
+    import numpy as np
+
+    from seat_twin.errors import SignalError
+    from seat_twin.graph.evaluation import SourceEvaluator
+    from seat_twin.graph.guard import InputGuard
+    from seat_twin.model.stepper import StepOutput, TwinStepper
+
+    guard = InputGuard(fs_hz=fs_hz, nan_policy=nan_policy)
+    segs = guard.push(t_ns, values) + guard.flush()
+    if not segs or guard.fs_hz is None:
+        raise SignalError('simulate: too few usable excitation samples to tell the sample rate')
+    stepper = TwinStepper(params, guard.fs_hz)
+    outs, ts, xs = [], [], []
+    for seg in segs:
+        if seg.restart:
+            stepper.reset()
+        if len(seg):
+            outs.append(stepper.step(seg.values))
+            ts.append(seg.stamp_ns)
+            xs.append(seg.values)
+    out = StepOutput.concatenate(outs)
+    floor = np.concatenate(xs)
+    ev = SourceEvaluator(guard.fs_hz, with_back=True)
+    ev.update(floor, out.lower_body_accel, out.upper_body_accel)
+    return {'t_ns': np.concatenate(ts), 'floor': floor, 'output': out, 'evaluator': ev,
+            'guard': guard}
+
+
+def seat_json(ev) -> dict:
+    """The ``seat-twin seat --json`` keys from a SourceEvaluator."""
+    s = ev.summary()
+    return {'SEAT1': s['SEAT1'], 'SEAT2': s['SEAT2'], 'SEAT_vdv': s['SEAT_vdv'],
+            'base': {'aw_wd': s['base']['aw_wd'], 'aw_wc': s['base']['aw_wc']},
+            'seat': {'aw_wd': s['seat']['aw_wd']}, 'back': {'aw_wc': s['back']['aw_wc']}}
+
+
+def write_outputs(path, res) -> None:
+    """Write the simulated outputs to a bag with the graph's topic names."""
+    import numpy as np
+
+    from seat_twin.bags.io import ACCEL_STAMPED, VECTOR3_STAMPED, WRENCH_STAMPED, write_bag
+
+    t, o = res['t_ns'], res['output']
+    zeros = np.zeros_like(o.travel)
+    write_bag(path, {
+        '/excitation': (ACCEL_STAMPED, t, res['floor']),
+        '/twin/seat_accel': (ACCEL_STAMPED, t, o.seat_accel),
+        '/twin/lower_body_accel': (ACCEL_STAMPED, t, o.lower_body_accel),
+        '/twin/upper_body_accel': (ACCEL_STAMPED, t, o.upper_body_accel),
+        '/twin/suspension_travel': (VECTOR3_STAMPED, t,
+                                    np.column_stack([o.travel, o.travel_velocity, zeros])),
+        '/twin/seat_force': (WRENCH_STAMPED, t, o.seat_pan_force),
+        '/twin/backrest_force': (WRENCH_STAMPED, t, o.backrest_force),
+    }, metadata={'producer': 'seat-twin simulate', 'params': res.get('params_flat', {})},
+        frame_id='seat')
+
+
+def run(args) -> int:
+    """Simulate and print the SEAT summary; exit code 0."""
+    import time
+
+    from seat_twin.bags.io import read_series
+    from seat_twin.cli._common import print_json
+
+    params = load_params(args.params, args.param)
+    series = read_series(args.bag, args.topic, args.field)
+    t0 = time.perf_counter()
+    res = simulate_series(params, series.t_ns, series.values, nan_policy=args.nan_policy)
+    elapsed = time.perf_counter() - t0
+    res['params_flat'] = params.to_flat()
+    g = res['guard'].counters
+    n = g.samples_out
+    log.info('simulated %d samples (%.1f s of data at %.6g Hz) in %.3f s; guard: %s', n,
+             n / res['guard'].fs_hz, res['guard'].fs_hz, elapsed, g.as_dict())
+    if args.out:
+        write_outputs(args.out, res)
+    out = seat_json(res['evaluator'])
+    if args.json:
+        print_json(out)
+        return 0
+    s = res['evaluator'].summary()
+    print(f'twin offline: {n} samples, {s["duration_s"]:.3f} s at {s["fs_hz"]:.6g} Hz '
+          f'({elapsed:.2f} s of CPU), suspension.stiffness {params.suspension_stiffness:g} N/m')
+    if g.nonfinite or g.gaps or g.backwards or g.restarts:
+        print(f'  input: {g.nonfinite} non-finite ({args.nan_policy}), {g.gaps} gaps '
+              f'({g.gap_s:.3f} s), {g.backwards} backwards, {g.restarts} restarts')
+    print(f'  SEAT1    {out["SEAT1"]:.4f}   (a_wd seat {out["seat"]["aw_wd"]:.4g} / base '
+          f'{out["base"]["aw_wd"]:.4g} m/s^2)')
+    print(f'  SEAT2    {out["SEAT2"]:.4f}   (a_wc back {out["back"]["aw_wc"]:.4g}, base '
+          f'{out["base"]["aw_wc"]:.4g} m/s^2)')
+    print(f'  SEAT_vdv {out["SEAT_vdv"]:.4f}')
+    if args.out:
+        print(f'  outputs written to {args.out}')
+    return 0
