@@ -25,6 +25,7 @@ import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
+from scipy import signal
 
 from seat_twin.errors import ParameterError, SignalError
 
@@ -152,8 +153,6 @@ class RunningRms:
 
     def process(self, weighted_chunk) -> np.ndarray:
         """Return the running rms (m/s^2) at each sample of ``weighted_chunk``."""
-        from scipy import signal
-
         x = check_signal(weighted_chunk, 'weighted acceleration chunk', allow_empty=True)
         if x.size == 0:
             return x.copy()

@@ -56,8 +56,10 @@ from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
+from scipy import signal
 
 from seat_twin.errors import ParameterError, SignalError
+from seat_twin.iso2631.metrics import check_signal
 
 DATA_FILE = Path(__file__).resolve().parent / 'data' / 'weighting_parameters.csv'
 
@@ -216,8 +218,6 @@ def _equaliser_taps(sos: np.ndarray, p: WeightingParameters, fs_hz: float,
     by linear least squares to the ratio |analogue| / |bilinear| on the relative error over
     0 < f <= min(90 Hz, 0.35 fs). Returns (taps, max relative error left on the fit grid).
     """
-    from scipy import signal
-
     f_top = min(_EQUALISER_BAND_HI_HZ, _EQUALISER_MAX_FRACTION_OF_FS * fs_hz)
     f = np.linspace(0.0, f_top, 801)[1:]
     _, h_bilinear = signal.sosfreqz(sos, worN=f, fs=fs_hz)
@@ -238,8 +238,6 @@ def _equaliser_sections(sos: np.ndarray, p: WeightingParameters,
     3 taps (one section, delay 1), or 5 taps (two sections, delay 2) when 3 taps leave more
     than 0.5 % on the fit grid (only Wf, whose 1/f^4 slope warps most, below ~1 kHz).
     """
-    from scipy import signal
-
     taps, residual = _equaliser_taps(sos, p, fs_hz, 1)
     if residual <= _EQUALISER_TARGET_ERROR:
         return np.array([[taps[0], taps[1], taps[2], 1.0, 0.0, 0.0]]), 1
@@ -260,8 +258,6 @@ def digital_delay_samples(name: str, fs_hz: float, *, equalise: bool = True) -> 
 
 @lru_cache(maxsize=64)
 def _digital_sos_cached(name: str, fs_hz: float, equalise: bool) -> tuple[np.ndarray, int]:
-    from scipy import signal
-
     p = weighting_parameters(name)
     sos = []
     for b, a in analog_sections(name):
@@ -300,8 +296,6 @@ def digital_sos(name: str, fs_hz: float, *, equalise: bool = True) -> np.ndarray
 
 def digital_response(name: str, freq_hz, fs_hz: float, *, equalise: bool = True) -> np.ndarray:
     """Complex response of :func:`digital_sos` at ``freq_hz`` (Hz), including its delay."""
-    from scipy import signal
-
     f = np.asarray(freq_hz, dtype=np.float64)
     _, h = signal.sosfreqz(digital_sos(name, fs_hz, equalise=equalise), worN=f.ravel(), fs=fs_hz)
     return h.reshape(f.shape)
@@ -358,10 +352,6 @@ class WeightingFilter:
         Raises:
             SignalError: non-finite samples (the state is left untouched).
         """
-        from scipy import signal
-
-        from seat_twin.iso2631.metrics import check_signal
-
         x = check_signal(chunk, f'{self.name} filter input', allow_empty=True)
         if x.size == 0:
             return x.copy()
@@ -385,7 +375,5 @@ def apply_weighting(signal_values, fs_hz: float, name: str) -> np.ndarray:
         SignalError: empty record, non-finite samples, sample rate too low.
         ParameterError: unknown weighting.
     """
-    from seat_twin.iso2631.metrics import check_signal
-
     x = check_signal(signal_values, 'signal')
     return WeightingFilter(name, fs_hz).process(x)
