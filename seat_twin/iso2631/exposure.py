@@ -17,7 +17,7 @@ from seat_twin.errors import ParameterError
 
 #: Reference duration of the daily exposure A(8), s.
 EIGHT_HOURS_S = 8.0 * 3600.0
-#: Axis multiplying factors of directive 2002/44/EC Annex B (and ISO 2631-1 7.2.3, health).
+#: Axis multiplying factors of directive 2002/44/EC Annex B (ISO 2631-1 clause 7, health).
 AXIS_FACTORS = {'x': 1.4, 'y': 1.4, 'z': 1.0}
 #: Directive 2002/44/EC art. 3: daily exposure action / limit values.
 A8_ACTION_M_S2 = 0.5

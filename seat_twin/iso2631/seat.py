@@ -8,9 +8,10 @@ Definitions (fore-and-aft, x; weighted rms in m/s^2, ISO 2631-1:1997 weightings)
     SEAT_vdv = VDV_wd(seat) / VDV_wd(base)
 
 ``seat`` is the lower body / seat-surface channel (the paper's x_wd1), ``back`` the upper body /
-backrest channel (x_wc2, weighted with Wc), ``base`` the seat base / floor (x_wds, x_wcs). 1.4 and
-0.8 are the multiplying factors of ISO 2631-1:1997 Table 1 (x on the seat surface, comfort) and
-8.2.2 (x on the backrest). All channels share one sample rate and one time base.
+backrest channel (x_wc2, weighted with Wc), ``base`` the seat base / floor (x_wds, x_wcs). 1.4 is
+ISO 2631-1's multiplying factor for x on the seat surface (clause 7, health) and 0.8 its factor
+for x on the backrest (clause 8, comfort, with Wc); the paper combines them as written above.
+All channels share one sample rate and one time base.
 
 Rolling values (:class:`RollingSeat`) are updated at every sample from chunks of samples:
 
