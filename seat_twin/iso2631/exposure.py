@@ -3,7 +3,8 @@
 - A(8) = k a_w sqrt(T / T0), T0 = 8 h (directive 2002/44/EC Annex B, ISO 2631-1:1997 Annex B
   for the time dependence), m/s^2; ``k`` = 1.4 for x and y, 1.0 for z (seated or standing).
 - VDV over an exposure of T_exp from a measurement over T_meas:
-  ``VDV_exp = VDV_meas (T_exp / T_meas)^(1/4)`` (ISO 2631-1:1997 6.3.2 / Annex C), m/s^1.75;
+  ``VDV_exp = VDV_meas (T_exp / T_meas)^(1/4)`` (the fourth-power time dependence of
+  ISO 2631-1:1997 6.3.2 and Annex B), m/s^1.75;
   the daily VDV of the directive applies the same axis factor ``k``.
 - Directive 2002/44/EC, article 3: exposure action value A(8) = 0.5 m/s^2 (VDV 9.1 m/s^1.75),
   exposure limit value A(8) = 1.15 m/s^2 (VDV 21 m/s^1.75).
