@@ -144,3 +144,23 @@ def test_seat_text_output_and_missing_topic(capsys, sine_bag):
     code, out, err = _run(capsys, 'seat', '--bag', str(sine_bag), '--base-topic', '/floor/accel',
                           '--seat-topic', '/missing', '--json')
     assert code == 2 and out == '' and '/missing' in err and '/seat/accel' in err
+
+
+def test_iso_metrics_bad_bags(capsys, tmp_path):
+    from seat_twin.bags.io import write_bag
+
+    t_ns = np.arange(2000, dtype=np.int64) * 2_000_000
+    x = np.sin(np.arange(2000) * 0.05)
+    x[[100, 101, 700]] = np.nan
+    write_bag(tmp_path / 'nan', {'/floor/accel': ('geometry_msgs/msg/AccelStamped', t_ns, x)})
+    code, out, err = _run(capsys, 'iso', 'metrics', '--bag', str(tmp_path / 'nan'), '--topic',
+                          '/floor/accel', '--json')
+    assert code == 2 and out == ''
+    assert '3 non-finite' in err and '100' in err
+
+    slow = np.arange(500, dtype=np.int64) * 20_000_000  # 50 Hz
+    write_bag(tmp_path / 'slow', {'/floor/accel': ('geometry_msgs/msg/AccelStamped', slow,
+                                                   np.sin(np.arange(500) * 0.1))})
+    code, out, err = _run(capsys, 'iso', 'metrics', '--bag', str(tmp_path / 'slow'), '--topic',
+                          '/floor/accel', '--weighting', 'Wd', '--json')
+    assert code == 2 and out == '' and '50 Hz' in err and '200' in err
