@@ -122,14 +122,23 @@ def plot_seat_bars(results: Sequence, path: str | Path, paper_ratio: float = 0.5
         for b, v in zip(bars, vals):
             ax.annotate(f'{v:.2f}', (b.get_x() + b.get_width() / 2, v), ha='center',
                         va='bottom', fontsize=7)
+    if n >= 2:   # the paper's Fig. 13 outcome: the proposed design at about half the original
+        ref = results[0]
+        for k, (_, attr) in enumerate(metrics[:2]):
+            xc = x[k] + (1 - (n - 1) / 2) * width
+            half = paper_ratio * getattr(ref, attr)
+            ax.plot([xc - width / 2, xc + width / 2], [half, half], color='tab:orange', lw=2,
+                    ls='--', label=f'paper: {paper_ratio:g} x {ref.label}' if k == 0 else None)
     ax.set_xticks(x, [m for m, _ in metrics])
     ax.set_ylabel('SEAT [1]')
     if n >= 2:
         ref = results[0]
         ratios = ', '.join(f'{m} {getattr(r, a) / getattr(ref, a):.2f}'
                            for m, a in metrics[:2] for r in results[1:2])
-        ax.set_title(f'SEAT factors (Fig. 13): ratio {results[1].label} / {ref.label}: {ratios} '
-                     f'(paper: about {paper_ratio:g})', fontsize=9)
+        posture = getattr(ref, 'posture', '')
+        ax.set_title(f'SEAT factors (Fig. 13), nonlinear twin, posture {posture}\nratio '
+                     f'{results[1].label} / {ref.label}: {ratios} (paper: about {paper_ratio:g})',
+                     fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(axis='y', alpha=0.3)
     fig.savefig(path, dpi=130)
