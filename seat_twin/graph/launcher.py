@@ -234,6 +234,11 @@ class GraphLauncher:
         self.watcher: Watcher | None = None
         self.expected_samples: int | None = None
         self._stopping = False
+        self.timing: dict[str, float] = {}
+        self._t0 = time.monotonic()
+
+    def _mark(self, what: str) -> None:
+        self.timing[what] = round(time.monotonic() - self._t0, 3)
 
     # ------------------------------------------------------------------ commands
     def _files(self) -> list[str]:
@@ -327,6 +332,7 @@ class GraphLauncher:
                 live = [p for p in live if p.proc.poll() is None]
         for p in self.procs.values():
             p.returncode = p.proc.poll()
+        self._mark('stopped')
 
     # ------------------------------------------------------------------ run
     def _expected(self) -> int | None:
@@ -347,12 +353,16 @@ class GraphLauncher:
 
     def run(self) -> dict:
         o = self.opts
-        t_start = time.monotonic()
+        t_start = self._t0
         interrupted = False
         old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
         try:
             self.watcher = Watcher(o.record, o.record_topics)
             cmds = self.commands()
+            if 'excitation' in cmds:
+                # started paused now (its start-up overlaps the others'), resumed when connected
+                self.expected_samples = None if o.rig else self._expected()
+                self._spawn('excitation', cmds['excitation'] + ['-p', 'paused:=true'])
             for name in GRAPH_NODES:
                 self._spawn(name, cmds[name])
             want_block = 2 + (1 if self.watcher.recorder and '/twin/block'
@@ -366,11 +376,16 @@ class GraphLauncher:
                 self._wait(lambda: not self.watcher.recorder.poll() or
                            time.monotonic() - t_start > 5.0, o.startup_timeout_s,
                            'recorder subscriptions')
+            # the twin's own view: its twin/block writer has matched every reader
+            self._wait(lambda: int(self.watcher.status.get('twin: input', {}).get(
+                'block_subscribers', 0) or 0) >= want_block, o.startup_timeout_s,
+                'twin/block subscribers matched (twin diagnostics)')
+            self._mark('connected')
             self.watcher.spin(0.3)
             t_data = time.monotonic()
             if 'excitation' in cmds:
-                self.expected_samples = None if o.rig else self._expected()
-                self._spawn('excitation', cmds['excitation'])
+                self._resume_excitation()
+                self._mark('resumed')
             self._data_phase(t_data)
         except KeyboardInterrupt:
             interrupted = True
@@ -383,6 +398,22 @@ class GraphLauncher:
                 if self.watcher is not None:
                     self.watcher.close()
         return result
+
+    def _resume_excitation(self) -> None:
+        """Un-pause the excitation node (``~/pause`` service, std_srvs/SetBool false)."""
+        from std_srvs.srv import SetBool
+
+        cli = self.watcher.node.create_client(SetBool, '/excitation/pause')
+        try:
+            self._wait(cli.service_is_ready, self.opts.startup_timeout_s,
+                       'excitation node ready (/excitation/pause service)')
+            fut = cli.call_async(SetBool.Request(data=False))
+            self._wait(fut.done, 10.0, 'excitation resumed (/excitation/pause)')
+            res = fut.result()
+            if not res.success:
+                raise GraphError(f'excitation did not resume: {res.message}')
+        finally:
+            self.watcher.node.destroy_client(cli)
 
     def _data_phase(self, t_data: float) -> None:
         o = self.opts
@@ -410,6 +441,7 @@ class GraphLauncher:
                                  f'end of the excitation log:\n'
                                  f'{self.procs["excitation"].log_tail()}')
             w.spin(0.1)
+        self._mark('end_of_data')
         # drain: the seat node has evaluated everything the twin integrated
         drain_end = time.monotonic() + o.drain_timeout_s
         while True:
@@ -419,8 +451,10 @@ class GraphLauncher:
             exp = self.expected_samples
             if exp is not None and seat_n >= exp and twin_n >= exp:
                 w.spin(0.3)   # last values / diagnostics in flight
+                self._mark('drained')
                 return
             if time.monotonic() - w.last_change > o.quiet_s and seat_n and seat_n == twin_n:
+                self._mark('drained')
                 return
             if time.monotonic() > drain_end:
                 raise GraphError(f'graph did not drain within {o.drain_timeout_s:.0f} s after '
@@ -453,6 +487,7 @@ class GraphLauncher:
             'constraints': {k: cons.get(k) for k in ('verdict', 'worst', 'frequency_hz',
                                                     'frequency_source', 'accel_rms',
                                                     'end_stop_hits') if k in cons},
+            'timing_s': dict(self.timing),
             'nodes': {n: {'returncode': p.returncode, 'stopped_by': p.how_stopped,
                           'log': str(p.log_path)} for n, p in self.procs.items()},
         }

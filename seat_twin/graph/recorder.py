@@ -35,6 +35,9 @@ KNOWN_TYPES = {
     '/rig/backrest_accel': 'geometry_msgs/msg/AccelStamped',
 }
 
+#: topics published transient_local (subscribed so, to get the history at start-up)
+LATCHED_TOPICS = ('/twin/block',)
+
 #: what ``--record`` takes by default: blocks, results, diagnostics, parameter events
 DEFAULT_TOPICS = ('/twin/block', '/excitation/block', '/diagnostics', '/parameter_events',
                   '/seat/twin/SEAT1', '/seat/twin/SEAT2', '/seat/twin/SEAT_vdv')
@@ -100,8 +103,12 @@ class BagRecorder:
                 self._subs[topic] = None
                 continue
             self._conns[topic] = conn
+            qos = self.qos
+            if topic in LATCHED_TOPICS:
+                from seat_twin.nodes._common import TWIN_BLOCK_QOS
+                qos = TWIN_BLOCK_QOS
             self._subs[topic] = self.node.create_subscription(
-                cls, topic, lambda raw, t=topic: self._write(t, raw), self.qos, raw=True)
+                cls, topic, lambda raw, t=topic: self._write(t, raw), qos, raw=True)
         return [t for t in self.topics if t not in self._subs]
 
     def _write(self, topic: str, raw: bytes) -> None:

@@ -28,6 +28,11 @@ DATA_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2000,
 BLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
+#: the twin's block topic: transient_local, so a subscriber matched a little after the first
+#: blocks (start-up under load) still receives them from the writer's history
+TWIN_BLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
+                            reliability=ReliabilityPolicy.RELIABLE,
+                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: low-rate results (Float64 values, diagnostics)
 RESULT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50,
                         reliability=ReliabilityPolicy.RELIABLE,

@@ -112,7 +112,7 @@ class ConstraintsNode(Node):
         self._dirty = True
         self._client = AsyncParameterClient(self, self.twin_node)
         self._pending = None
-        self.create_subscription(Float64MultiArray, topic, self._on_block, C.BLOCK_QOS)
+        self.create_subscription(Float64MultiArray, topic, self._on_block, C.TWIN_BLOCK_QOS)
         self.create_subscription(ParameterEvent, '/parameter_events', self._on_param_event,
                                  C.RESULT_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)

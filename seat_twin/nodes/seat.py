@@ -11,7 +11,8 @@ Parameters
     - ``S.transport``: ``block`` (one Float64MultiArray in the :mod:`seat_twin.nodes.blocks`
       format carries all channels) or ``sample`` (three AccelStamped topics, ``accel.linear.x``,
       aligned by header stamp). Default: ``block`` for ``twin``, ``sample`` otherwise.
-    - ``S.block_topic`` (default ``twin/block``), ``S.base_channel`` (``floor_accel``),
+    - ``S.block_topic`` (default ``twin/block``; the ``twin`` source subscribes transient_local
+      to get the blocks sent before its subscription matched), ``S.base_channel`` (``floor_accel``),
       ``S.seat_channel`` (``lower_body_accel``), ``S.back_channel`` (``upper_body_accel``;
       ``''`` = no back channel, SEAT2 is nan): block transport.
     - ``S.base_topic``, ``S.seat_topic``, ``S.back_topic`` (defaults ``/rig/floor_accel``,
@@ -213,7 +214,7 @@ class SeatNode(Node):
                 self.create_subscription(
                     Float64MultiArray, topic,
                     lambda msg, s=src, c=chans, t=topic: self._on_block(s, c, t, msg),
-                    C.BLOCK_QOS)
+                    C.TWIN_BLOCK_QOS if is_twin else C.BLOCK_QOS)
                 where = f'{topic} [{chans["base"]}, {chans["seat"]}, {chans["back"] or "-"}]'
             else:
                 topics = {k: p(f'{name}.{k}_topic', RIG_TOPICS[k],

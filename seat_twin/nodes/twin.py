@@ -19,7 +19,9 @@ Publishes (every output sample carries the stamp of its excitation sample)
     (geometry_msgs/WrenchStamped, ``force.x`` N of the seat pan / backrest on the body).
     Per-sample topics exist for outside consumers and are switched off with
     ``publish_samples: false`` (6 messages per sample).
-    ``twin/block`` (Float64MultiArray, block format) with channels :data:`BLOCK_CHANNELS`
+    ``twin/block`` (Float64MultiArray, block format, reliable + transient_local depth 500 so
+    a subscriber matched late at start-up still gets the first blocks) with channels
+    :data:`BLOCK_CHANNELS`
     for the graph's own nodes (``seat``, ``constraints``, recorder): one message per input block,
     or per ``block_size`` samples (flushed after ``block_timeout_s``) with per-sample input.
     ``/diagnostics`` (diagnostic_msgs/DiagnosticArray): status ``twin: input`` (sample and
@@ -150,7 +152,8 @@ class TwinNode(Node):
             m.header.frame_id = self.frame_id
         self._pubs = {k: self.create_publisher(type(m), f'twin/{k}', C.DATA_QOS)
                       for k, m in self._msgs.items()}
-        self.block_pub = self.create_publisher(Float64MultiArray, 'twin/block', C.BLOCK_QOS)
+        self.block_pub = self.create_publisher(Float64MultiArray, 'twin/block',
+                                                C.TWIN_BLOCK_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)
         if self.input_mode in ('auto', 'sample'):
             self.create_subscription(AccelStamped, 'excitation', self._on_sample, C.DATA_QOS)
@@ -357,6 +360,7 @@ class TwinNode(Node):
                 self.stepper.n_samples if self.stepper is not None else 0,
                 **g.as_dict(), **self.count.as_dict(), 'ignored_msgs': self.ignored_msgs,
                 'bad_blocks': self.bad_blocks, 'transport': self._active or 'none',
+                'block_subscribers': self.block_pub.get_subscription_count(),
                 'sample_rate_hz': float(self.guard.fs_hz or math.nan),
                 'last_stamp_ns': self.guard.last_stamp_ns if self.guard.last_stamp_ns is not None
                 else -1, 'publish_samples': self.publish_samples}
