@@ -25,7 +25,8 @@ Digital realisation (:func:`digital_sos`), second-order sections for ``scipy.sig
    ``E(f) = 1 + sum_k 2 c_k (1 - cos(2 pi k f / fs))``, k = 1..m, so ``E(0) = 1`` exactly; the
    ``c_k`` are the linear least-squares fit of |analogue| / |bilinear| (relative error) over
    0 < f <= min(90 Hz, 0.35 fs). m = 1 (3 taps ``[-c, 1 + 2c, -c]``, one section) when that
-   leaves <= 0.5 % on the fit grid, else m = 2 (5 taps, two sections).
+   leaves <= 0.5 % on the fit grid, else m = 2 (5 taps, two sections); in practice m = 2 below
+   fs = 1 kHz and m = 1 from 1 kHz up.
 
 The equaliser delays the output by exactly m samples (:func:`digital_delay_samples`), a pure
 delay that leaves rms, running rms, MTVV, VDV, crest factor and SEAT unchanged. Filtering is
@@ -236,7 +237,7 @@ def _equaliser_sections(sos: np.ndarray, p: WeightingParameters,
     """Equaliser as second-order sections, and its delay in samples.
 
     3 taps (one section, delay 1), or 5 taps (two sections, delay 2) when 3 taps leave more
-    than 0.5 % on the fit grid (only Wf, whose 1/f^4 slope warps most, below ~1 kHz).
+    than 0.5 % on the fit grid: in practice 5 taps below 1 kHz, 3 taps from 1 kHz up.
     """
     taps, residual = _equaliser_taps(sos, p, fs_hz, 1)
     if residual <= _EQUALISER_TARGET_ERROR:
@@ -248,8 +249,8 @@ def _equaliser_sections(sos: np.ndarray, p: WeightingParameters,
 def digital_delay_samples(name: str, fs_hz: float, *, equalise: bool = True) -> int:
     """Pure delay, in samples, of :func:`digital_sos` relative to the analogue weighting.
 
-    The linear-phase equaliser of (2 m + 1) taps delays by m samples: 1 for every weighting
-    except Wf below ~1 kHz (2); 0 without the equaliser. The delay changes no metric (rms,
+    The linear-phase equaliser of (2 m + 1) taps delays by m samples: 2 below fs = 1 kHz, 1 from
+    1 kHz up (all weightings); 0 without the equaliser. The delay changes no metric (rms,
     MTVV, VDV, crest factor, SEAT).
     """
     p = weighting_parameters(name)
