@@ -25,8 +25,10 @@ setup(
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/config', sorted(glob('config/*.yaml'))),
     ],
+    # Tables kept as data beside the code (read by path, so not zip-safe).
+    package_data={'seat_twin': ['*/data/*.csv', '*/data/*.json', '*/data/*.yaml']},
     install_requires=['setuptools'],
-    zip_safe=True,
+    zip_safe=False,
     maintainer='seat_twin developers',
     maintainer_email='seat-twin@example.org',
     description='Digital twin of a fore-and-aft seat-suspension vibration test rig',
