@@ -67,7 +67,8 @@ def register(subparsers) -> None:
                         '1.1, Table 1 at 10 km/h)')
     p.add_argument('--stroke', type=float, default=0.020, metavar='M',
                    help='suspension stroke each side [m], limit of constraint 3 (default '
-                        '0.020, the paper\'s ±20 mm)')
+                        '0.020, the paper\'s ±20 mm; suspension.stroke of --params/-p is not '
+                        'used here)')
     p.add_argument('--force-max', type=float, default=100.0, metavar='N',
                    help='backrest force limit [N] of constraint 4 (default 100)')
     p.add_argument('--ks', default='500:20000:100', metavar='START:STOP:STEP',

@@ -27,6 +27,7 @@ the design frequency; a broadband ride is checked in the time domain by
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -225,7 +226,6 @@ def design_diagram(params: TwinParams, ks, cs, conditions: DesignConditions | No
 
 
 def _replace(d: DesignDiagram, **kw) -> DesignDiagram:
-    import dataclasses
     return dataclasses.replace(d, **kw)
 
 
