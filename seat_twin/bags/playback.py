@@ -1,0 +1,271 @@
+"""Replay scheduling for the excitation node (ROS-free, wall clock passed in).
+
+A :class:`Source` yields samples by *virtual index* ``i`` (0, 1, 2, ...; with looping ``i``
+runs past the end of the data and wraps), each with a playback time ``t_rel_ns(i)`` relative to
+the first sample and values (x, z) in m/s^2. :class:`BagSource` holds a slice of a recorded
+:class:`~seat_twin.bags.io.Series`; :class:`GeneratorSource` computes samples of a synthetic
+generator on demand, so its amplitude can change live.
+
+:class:`Playback` maps wall time (monotonic ns) to playback time like ``ros2 bag play``:
+``play_ns(now) = origin_play + (now - origin_wall) * rate``; sample ``i`` is *due* when
+``t_rel_ns(i) <= play_ns(now)``. Pause freezes the playback time, resume and rate changes
+re-anchor it, so no sample is skipped or repeated by either.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from seat_twin.bags import synth
+from seat_twin.errors import ParameterError, SignalError
+
+
+class Source:
+    """Samples by virtual index. ``n_total`` is None for an endless source."""
+
+    fs_hz: float
+    n_total: int | None
+    first_stamp_ns: int
+    frame_id: str
+
+    def t_rel_ns(self, i: np.ndarray) -> np.ndarray:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def values(self, i: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:  # pragma: no cover
+        raise NotImplementedError
+
+
+class BagSource(Source):
+    """A recorded series (already validated or cleaned), optionally looped.
+
+    Args:
+        t_ns: (N,) int64 strictly increasing header stamps (ns).
+        x: (N,) values for ``accel.linear.x`` of the output (m/s^2).
+        z: optional (N,) values for ``accel.linear.z``.
+        start_offset_s: skip data before first stamp + offset (s of bag time).
+        duration_s: keep this much bag time from there (0 = to the end).
+        loop: repeat; the loop period is the data span plus one median interval, so the
+            seam keeps the nominal spacing and stamps keep increasing.
+    """
+
+    def __init__(self, t_ns: np.ndarray, x: np.ndarray, z: np.ndarray | None = None, *,
+                 start_offset_s: float = 0.0, duration_s: float = 0.0, loop: bool = False,
+                 frame_id: str = '', name: str = 'bag') -> None:
+        t_ns = np.asarray(t_ns, dtype=np.int64)
+        if t_ns.size < 1:
+            raise SignalError(f'{name}: no samples to replay')
+        if np.any(np.diff(t_ns) <= 0):
+            raise SignalError(f'{name}: stamps must strictly increase (clean the series first)')
+        if start_offset_s < 0 or duration_s < 0:
+            raise ParameterError(f'{name}: start_offset_s and duration_s must be >= 0, got '
+                                 f'{start_offset_s}, {duration_s}')
+        t0 = int(t_ns[0]) + int(round(start_offset_s * 1e9))
+        sel = t_ns >= t0
+        if duration_s > 0:
+            sel &= t_ns < t0 + int(round(duration_s * 1e9))
+        if not np.any(sel):
+            span = (t_ns[-1] - t_ns[0]) * 1e-9
+            raise ParameterError(f'{name}: start_offset_s={start_offset_s} duration_s='
+                                 f'{duration_s} selects no sample of a {span:.3f} s recording')
+        self.t = t_ns[sel]
+        self.x = np.asarray(x, dtype=np.float64)[sel]
+        self.z = None if z is None else np.asarray(z, dtype=np.float64)[sel]
+        self.first_stamp_ns = int(self.t[0])
+        self.rel = self.t - self.t[0]
+        n = self.t.size
+        d = np.diff(self.t)
+        self.dt_ns = int(np.median(d)) if d.size else 1_000_000
+        self.fs_hz = 1e9 / self.dt_ns
+        self.n = n
+        self.loop = bool(loop)
+        self.period_ns = int(self.rel[-1]) + self.dt_ns
+        self.n_total = None if self.loop else n
+        self.frame_id = frame_id
+
+    def t_rel_ns(self, i):
+        i = np.asarray(i, dtype=np.int64)
+        return self.rel[i % self.n] + (i // self.n) * self.period_ns
+
+    def values(self, i):
+        k = np.asarray(i, dtype=np.int64) % self.n
+        return self.x[k], (None if self.z is None else self.z[k])
+
+
+@dataclass
+class GeneratorSettings:
+    """Synthetic excitation. ``amplitude``: peak (sine, sweep), rms (random) or peak
+    deceleration magnitude (shock; the output is negative x), m/s^2."""
+
+    kind: str = 'sine'             # sine | sweep | random | shock
+    amplitude: float = 1.0
+    freq_hz: float = 1.6           # sine
+    f0_hz: float = 0.5             # sweep start / random band low edge
+    f1_hz: float = 8.0             # sweep end / random band high edge
+    sweep_s: float = 60.0          # sweep period
+    shock_start_s: float = 1.0
+    shock_rise_s: float = synth.SHOCK_RISE_S
+    shock_duration_s: float = synth.SHOCK_DURATION_S
+    fs_hz: float = 500.0
+    duration_s: float = 0.0        # 0: endless (shock: start + duration + 2.1 s)
+    seed: int = 0
+    random_period_s: float = 64.0
+
+    KINDS = ('sine', 'sweep', 'random', 'shock')
+
+
+class GeneratorSource(Source):
+    """Samples of a generator at ``fs_hz``; ``settings.amplitude`` / ``freq_hz`` may change
+    between calls (live parameters) and apply to the samples computed after the change."""
+
+    def __init__(self, settings: GeneratorSettings, *, loop: bool = False,
+                 frame_id: str = 'floor', first_stamp_ns: int = 0) -> None:
+        s = settings
+        if s.kind not in GeneratorSettings.KINDS:
+            raise ParameterError(f'generator kind {s.kind!r} unknown; expected one of '
+                                 f'{list(GeneratorSettings.KINDS)}')
+        if not (math.isfinite(s.fs_hz) and s.fs_hz > 0):
+            raise ParameterError(f'generator fs_hz: expected > 0, got {s.fs_hz}')
+        self.settings = s
+        self.fs_hz = float(s.fs_hz)
+        self.dt_ns = 1e9 / self.fs_hz
+        duration = s.duration_s
+        if s.kind == 'shock' and duration <= 0:
+            duration = s.shock_start_s + s.shock_duration_s + 2.1
+        self.n = int(round(duration * self.fs_hz)) if duration > 0 else None
+        self.loop = bool(loop) and self.n is not None
+        self.n_total = None if (self.n is None or self.loop) else self.n
+        self.frame_id = frame_id
+        self.first_stamp_ns = int(first_stamp_ns)
+        self._random = None
+        if s.kind == 'random':
+            self._random = synth.BandLimitedRandom(1.0, s.f0_hz, s.f1_hz, s.fs_hz,
+                                                   s.random_period_s, s.seed)
+        self.check()
+
+    def check(self) -> None:
+        """Validate the current settings (raises ParameterError naming the parameter)."""
+        s = self.settings
+        t = np.zeros(1)
+        if s.kind == 'sine':
+            synth.sine(t, s.freq_hz, s.amplitude)
+        elif s.kind == 'sweep':
+            synth.swept_sine(t, s.f0_hz, s.f1_hz, s.sweep_s, s.amplitude)
+        elif s.kind == 'shock':
+            synth.triangular_shock(t, -abs(s.amplitude), s.shock_rise_s, s.shock_duration_s)
+
+    def _k(self, i):
+        i = np.asarray(i, dtype=np.int64)
+        return i % self.n if self.loop else i
+
+    def t_rel_ns(self, i):
+        i = np.asarray(i, dtype=np.int64)
+        return np.round(i * self.dt_ns).astype(np.int64)
+
+    def values(self, i):
+        s = self.settings
+        k = self._k(i)
+        t = k / self.fs_hz
+        if s.kind == 'sine':
+            x = synth.sine(t, s.freq_hz, s.amplitude)
+        elif s.kind == 'sweep':
+            x = synth.swept_sine(t, s.f0_hz, s.f1_hz, s.sweep_s, s.amplitude)
+        elif s.kind == 'random':
+            x = s.amplitude * self._random(k)
+        else:
+            x = synth.triangular_shock(t, -abs(s.amplitude), s.shock_rise_s,
+                                       s.shock_duration_s, s.shock_start_s)
+        return x, None
+
+
+@dataclass
+class Playback:
+    """Wall-clock to playback-time mapping with rate, pause and resume.
+
+    All times are integer ns; ``now_ns`` comes from a monotonic clock supplied by the caller.
+    """
+
+    source: Source
+    rate: float = 1.0
+    paused: bool = False
+    next_i: int = 0
+    origin_wall_ns: int = 0
+    origin_play_ns: float = 0.0
+    started: bool = False
+
+    def start(self, now_ns: int) -> None:
+        self._check_rate(self.rate)
+        self.origin_wall_ns = int(now_ns)
+        self.origin_play_ns = float(self.source.t_rel_ns(np.array([self.next_i]))[0])
+        self.started = True
+
+    @staticmethod
+    def _check_rate(rate: float) -> None:
+        if not (isinstance(rate, (int, float)) and math.isfinite(rate) and rate > 0):
+            raise ParameterError(f'rate: expected a finite value > 0, got {rate!r}')
+
+    def play_ns(self, now_ns: int) -> float:
+        """Playback time (ns since the first sample) at wall time ``now_ns``."""
+        if self.paused or not self.started:
+            return self.origin_play_ns
+        return self.origin_play_ns + (now_ns - self.origin_wall_ns) * self.rate
+
+    def set_rate(self, rate: float, now_ns: int) -> None:
+        self._check_rate(rate)
+        self.origin_play_ns = self.play_ns(now_ns)
+        self.origin_wall_ns = int(now_ns)
+        self.rate = float(rate)
+
+    def pause(self, now_ns: int) -> None:
+        if not self.paused:
+            self.origin_play_ns = self.play_ns(now_ns)
+            self.paused = True
+
+    def resume(self, now_ns: int) -> None:
+        if self.paused:
+            self.origin_wall_ns = int(now_ns)
+            self.paused = False
+
+    @property
+    def finished(self) -> bool:
+        n = self.source.n_total
+        return n is not None and self.next_i >= n
+
+    def due(self, now_ns: int, max_n: int = 100_000) -> np.ndarray:
+        """Virtual indices of the samples due at ``now_ns`` and not yet taken (then taken)."""
+        if self.paused or self.finished:
+            return np.zeros(0, dtype=np.int64)
+        play = self.play_ns(now_ns)
+        i0 = self.next_i
+        n_total = self.source.n_total
+        hi = i0 + max_n if n_total is None else min(i0 + max_n, n_total)
+        # binary search: first index in [i0, hi) whose playback time exceeds ``play``
+        lo, top = i0, hi
+        t_of = self.source.t_rel_ns
+        while lo < top:
+            mid = (lo + top) // 2
+            if t_of(np.array([mid]))[0] <= play:
+                lo = mid + 1
+            else:
+                top = mid
+        cand = np.arange(i0, lo, dtype=np.int64)
+        self.next_i = i0 + int(cand.size)
+        return cand
+
+    def take_all(self, max_n: int) -> np.ndarray:
+        """As-fast-as-possible mode: the next ``max_n`` samples regardless of wall time."""
+        n_total = self.source.n_total
+        hi = self.next_i + max_n if n_total is None else min(self.next_i + max_n, n_total)
+        idx = np.arange(self.next_i, hi, dtype=np.int64)
+        self.next_i = hi
+        if idx.size:
+            self.origin_play_ns = float(self.source.t_rel_ns(idx[-1:])[0])
+        return idx
+
+    def due_wall_ns(self, i: int) -> float | None:
+        """Wall time (ns) at which virtual sample ``i`` is due (None when paused)."""
+        if self.paused or not self.started:
+            return None
+        t = float(self.source.t_rel_ns(np.array([i]))[0])
+        return self.origin_wall_ns + (t - self.origin_play_ns) / self.rate

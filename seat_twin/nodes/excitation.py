@@ -1,0 +1,565 @@
+"""Excitation node: floor acceleration into the twin graph, from a bag, a generator or a rig.
+
+Executable ``excitation`` (also ``python -m seat_twin.nodes.excitation --ros-args ...``).
+A thin shell: reading is :mod:`seat_twin.bags.io`, generators :mod:`seat_twin.bags.synth`,
+scheduling :mod:`seat_twin.bags.playback`.
+
+Topics (relative names, so ``__ns`` and remapping apply)
+---------------------------------------------------------
+``excitation``        geometry_msgs/AccelStamped, one message per sample; ``accel.linear.x``
+                      fore-and-aft floor acceleration (m/s^2, + forward, a deceleration is
+                      negative), ``accel.linear.z`` vertical if ``bag_field_z`` is set, other
+                      fields 0. QoS reliable, volatile, keep-last ``qos_depth`` (10000: a
+                      burst at rate 10 must survive a subscriber that lags; 0 = keep-all).
+``excitation/block``  std_msgs/Float64MultiArray in the block format of
+                      :mod:`seat_twin.nodes.blocks`, channels ``stamp_sec, stamp_nanosec,
+                      accel_x[, accel_z]``, ``block_size`` samples per message (only when
+                      ``block_size`` > 0; the last block of a finite replay may be shorter).
+                      Reliable, keep-last 100.
+``excitation/done``   std_msgs/Bool, reliable + transient_local (latched), depth 1: ``False``
+                      when a replay starts, ``True`` after its last sample (finite sources
+                      only) so downstream nodes can finalise.
+``/clock``            rosgraph_msgs/Clock (only when ``clock`` is true): playback time in the
+                      stamp time base at ``clock_hz``, best effort depth 1, like
+                      ``ros2 bag play --clock`` (frozen while paused).
+
+Service: ``~/pause`` std_srvs/SetBool — ``data: true`` pauses, ``false`` resumes (same as
+setting the ``paused`` parameter).
+
+Parameters (``*`` = may change while running)
+---------------------------------------------
+``source``               ``bag`` | ``generator`` | ``none`` (rig mode: publish nothing; remap the
+                         twin's input to the rig topic). Default ``bag``.
+``bag_path``             rosbag2 dir / .mcap / ROS 1 .bag; default the bundled
+                         ``bags/niae_ride_10kmh``.
+``bag_topic``            default ``/floor/accel``; AccelStamped, Imu or Vector3Stamped.
+``bag_field``            default ``accel.linear.x`` (alias of ``linear_acceleration.x`` on Imu).
+``bag_field_z``          optional second field published as ``accel.linear.z`` ('' = none).
+``bad_samples``          ``skip`` (default: drop NaN/inf samples and stamps not increasing,
+                         counted and logged) or ``error`` (refuse the bag).
+``rate`` *               playback speed factor (> 0, default 1.0).
+``paused`` *             default false (true = start paused).
+``loop``                 repeat the selection; stamps keep increasing by one loop period.
+``start_offset_s``       skip this much bag time from the first sample (s).
+``duration_s``           replay this much bag time (s); 0 = to the end.
+``delay_s``              wait before the first sample (s, after ``wait_for_subscribers``).
+``wait_for_subscribers`` start only when this many subscriptions match ``excitation`` (or
+                         ``excitation/block``), at most ``wait_timeout_s`` (default 10 s).
+``realtime``             true: paced in (scaled) real time, every tick publishes the samples
+                         that are due; false: as fast as subscribers acknowledge, in bursts of
+                         ``asap_burst`` samples (``wait_for_all_acked`` between bursts).
+``stamp_mode``           ``bag`` (default: original header stamps; generator: node clock at
+                         start + k/fs) or ``now`` (node clock at each sample's due time).
+``publish_samples``      per-sample ``excitation`` messages (default true).
+``block_size``           samples per ``excitation/block`` message, 0 = off (default 0).
+``clock``, ``clock_hz``  publish /clock (default false, 100 Hz).
+``qos_depth``            history depth of ``excitation`` (default 10000, 0 = keep-all). Fast
+                         subscribers to the per-sample topic need a deep history too (rate 10
+                         x 500 Hz = 5000 msg/s, above what one Python subscriber takes).
+``frame_id``             header frame ('' = the bag's, ``floor`` for generators).
+``exit_on_done``         shut the node down after the end of data (default false).
+Generator: ``gen_kind`` (``sine`` | ``sweep`` | ``random`` | ``shock``), ``gen_amplitude`` *
+(m/s^2: peak for sine/sweep, rms for random, peak deceleration magnitude for shock, which is
+published negative), ``gen_freq_hz`` * (sine), ``gen_f0_hz``, ``gen_f1_hz`` (sweep ends /
+random band), ``gen_sweep_s``, ``gen_fs_hz`` (default 500), ``gen_duration_s`` (0 = endless;
+shock: 4 s), ``gen_seed``, ``gen_shock_start_s``, ``gen_shock_rise_s`` (0.1),
+``gen_shock_duration_s`` (0.9).
+
+Timing: a dedicated thread sleeps until the next sample is due (at most 20 ms at a time) and
+publishes every due sample (pre-serialised CDR, ``Publisher.publish(bytes)``); lateness
+statistics are logged at the end. Bad input (missing bag, missing topic, unsupported type,
+truncated file, bad parameters) is reported with the name of the thing and the node exits with
+status 2; it never waits forever.
+"""
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+import rclpy
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+from rclpy.duration import Duration
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.exceptions import ParameterException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+
+from seat_twin.errors import ParameterError, SeatTwinError
+
+NODE_NAME = 'excitation'
+SOURCES = ('bag', 'generator', 'none')
+BAG_SOURCE_TYPES = ('geometry_msgs/msg/AccelStamped', 'sensor_msgs/msg/Imu',
+                    'geometry_msgs/msg/Vector3Stamped')
+
+
+def _default_bag() -> str:
+    from seat_twin.bags.synth import DEFAULT_BAG
+    from seat_twin.resources import bags_dir
+    return str(bags_dir() / DEFAULT_BAG)
+
+
+class ExcitationNode(Node):
+    """See the module docstring. Call :meth:`start` after construction."""
+
+    def __init__(self, **kwargs) -> None:
+        super().__init__(NODE_NAME, **kwargs)
+        ro = dict(read_only=True)
+
+        def d(name, default, descriptor=None):
+            # accept `-p rate:=10` for a double parameter (ROS parses 10 as an integer)
+            overrides = getattr(self, '_parameter_overrides', {})
+            ov = overrides.get(name)
+            if (isinstance(default, float) and ov is not None
+                    and ov.type_ == Parameter.Type.INTEGER):
+                overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(ov.value))
+            if descriptor is None:
+                return self.declare_parameter(name, default)
+            return self.declare_parameter(name, default, descriptor)
+        d('source', 'bag', ParameterDescriptor(description='bag | generator | none', **ro))
+        d('bag_path', _default_bag(), ParameterDescriptor(**ro))
+        d('bag_topic', '/floor/accel', ParameterDescriptor(**ro))
+        d('bag_field', 'accel.linear.x', ParameterDescriptor(**ro))
+        d('bag_field_z', '', ParameterDescriptor(**ro))
+        d('bad_samples', 'skip', ParameterDescriptor(description='skip | error', **ro))
+        d('rate', 1.0, ParameterDescriptor(
+            description='playback speed factor',
+            floating_point_range=[FloatingPointRange(from_value=0.001, to_value=1000.0)]))
+        d('paused', False)
+        d('loop', False, ParameterDescriptor(**ro))
+        d('start_offset_s', 0.0, ParameterDescriptor(
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)], **ro))
+        d('duration_s', 0.0, ParameterDescriptor(
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1e9)], **ro))
+        d('delay_s', 0.0, ParameterDescriptor(
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=3600.0)], **ro))
+        d('wait_for_subscribers', 0, ParameterDescriptor(
+            integer_range=[IntegerRange(from_value=0, to_value=1000)], **ro))
+        d('wait_timeout_s', 10.0, ParameterDescriptor(**ro))
+        d('realtime', True, ParameterDescriptor(**ro))
+        d('asap_burst', 200, ParameterDescriptor(
+            integer_range=[IntegerRange(from_value=1, to_value=100000)], **ro))
+        d('stamp_mode', 'bag', ParameterDescriptor(description='bag | now', **ro))
+        d('publish_samples', True, ParameterDescriptor(**ro))
+        d('block_size', 0, ParameterDescriptor(
+            integer_range=[IntegerRange(from_value=0, to_value=100000)], **ro))
+        d('clock', False, ParameterDescriptor(**ro))
+        d('clock_hz', 100.0, ParameterDescriptor(
+            floating_point_range=[FloatingPointRange(from_value=0.1, to_value=10000.0)], **ro))
+        d('qos_depth', 10000, ParameterDescriptor(
+            integer_range=[IntegerRange(from_value=0, to_value=1000000)], **ro))
+        d('frame_id', '', ParameterDescriptor(**ro))
+        d('exit_on_done', False, ParameterDescriptor(**ro))
+        d('gen_kind', 'sine', ParameterDescriptor(description='sine | sweep | random | shock',
+                                                  **ro))
+        d('gen_amplitude', 1.0, ParameterDescriptor(
+            description='m/s^2: peak (sine, sweep, shock deceleration) or rms (random)',
+            floating_point_range=[FloatingPointRange(from_value=0.0, to_value=1000.0)]))
+        d('gen_freq_hz', 1.6, ParameterDescriptor(
+            floating_point_range=[FloatingPointRange(from_value=0.001, to_value=10000.0)]))
+        d('gen_f0_hz', 0.5, ParameterDescriptor(**ro))
+        d('gen_f1_hz', 8.0, ParameterDescriptor(**ro))
+        d('gen_sweep_s', 60.0, ParameterDescriptor(**ro))
+        d('gen_fs_hz', 500.0, ParameterDescriptor(
+            floating_point_range=[FloatingPointRange(from_value=1.0, to_value=100000.0)], **ro))
+        d('gen_duration_s', 0.0, ParameterDescriptor(**ro))
+        d('gen_seed', 0, ParameterDescriptor(**ro))
+        d('gen_shock_start_s', 1.0, ParameterDescriptor(**ro))
+        d('gen_shock_rise_s', 0.1, ParameterDescriptor(**ro))
+        d('gen_shock_duration_s', 0.9, ParameterDescriptor(**ro))
+
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self.exit_requested = threading.Event()
+        self.exit_code = 0
+        self.error: BaseException | None = None
+        self._thread: threading.Thread | None = None
+        self.playback = None
+        self.source = None
+        self.skipped = {'nonfinite': 0, 'backwards': 0}
+        self.published = 0
+        self.blocks_published = 0
+        self.lateness_ns: list[np.ndarray] = []
+        self.done = False
+        self._block_buf: list[tuple[np.ndarray, np.ndarray, np.ndarray | None]] = []
+        self._last_clock_ns = 0
+        self.add_on_set_parameters_callback(self._on_set)
+        self.add_post_set_parameters_callback(self._post_set)
+
+    # ----------------------------------------------------------------------- set-up
+    def _p(self, name):
+        return self.get_parameter(name).value
+
+    def setup(self) -> None:
+        """Build the source and the ROS interfaces; raises SeatTwinError on bad input."""
+        from seat_twin.bags import playback as pb
+
+        src = self._p('source')
+        if src not in SOURCES:
+            raise ParameterError(f"{self.get_name()}: parameter 'source' = {src!r}; expected "
+                                 f'one of {list(SOURCES)}')
+        stamp_mode = self._p('stamp_mode')
+        if stamp_mode not in ('bag', 'now'):
+            raise ParameterError(f"{self.get_name()}: parameter 'stamp_mode' = {stamp_mode!r}; "
+                                 "expected 'bag' or 'now'")
+        self.mode = src
+        self.stamp_mode = stamp_mode
+        if src == 'none':
+            self.get_logger().info('source none (rig mode): publishing nothing; remap the '
+                                   "twin's input to the rig topic")
+            return
+        if src == 'bag':
+            self.source = self._bag_source(pb)
+        else:
+            self.source = self._generator_source(pb)
+        self.frame_id = self._p('frame_id') or self.source.frame_id or 'floor'
+        depth = int(self._p('qos_depth'))
+        if depth > 0:
+            qos = QoSProfile(depth=depth, reliability=ReliabilityPolicy.RELIABLE,
+                             history=HistoryPolicy.KEEP_LAST,
+                             durability=DurabilityPolicy.VOLATILE)
+        else:
+            qos = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             history=HistoryPolicy.KEEP_ALL,
+                             durability=DurabilityPolicy.VOLATILE)
+        from geometry_msgs.msg import AccelStamped
+        from rosgraph_msgs.msg import Clock
+        from std_msgs.msg import Bool, Float64MultiArray
+        from std_srvs.srv import SetBool
+
+        self.pub = self.create_publisher(AccelStamped, 'excitation', qos) \
+            if self._p('publish_samples') else None
+        self.block_size = int(self._p('block_size'))
+        self.block_pub = self.create_publisher(Float64MultiArray, 'excitation/block',
+                                               QoSProfile(depth=100)) \
+            if self.block_size > 0 else None
+        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self.done_pub = self.create_publisher(Bool, 'excitation/done', latched)
+        self.clock_pub = None
+        if self._p('clock'):
+            self.clock_pub = self.create_publisher(
+                Clock, '/clock', QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        self.create_service(SetBool, '~/pause', self._pause_srv)
+        self.playback = pb.Playback(self.source, rate=float(self._p('rate')),
+                                    paused=bool(self._p('paused')))
+        self._Bool = Bool
+        self._Clock = Clock
+
+    def _bag_source(self, pb):
+        from seat_twin.bags.io import read_many
+
+        path = self._p('bag_path')
+        topic = self._p('bag_topic')
+        fields = [self._p('bag_field')]
+        if self._p('bag_field_z'):
+            fields.append(self._p('bag_field_z'))
+        series = read_many(path, [(topic, f) for f in fields])
+        s = series[0]
+        if s.msgtype not in BAG_SOURCE_TYPES:
+            raise ParameterError(f'{path}: topic {topic!r} is {s.msgtype}; the excitation '
+                                 f'node replays {list(BAG_SOURCE_TYPES)}')
+        policy = self._p('bad_samples')
+        if policy not in ('skip', 'error'):
+            raise ParameterError(f"{self.get_name()}: parameter 'bad_samples' = {policy!r}; "
+                                 "expected 'skip' or 'error'")
+        z = series[1] if len(series) > 1 else None
+        bad = np.zeros(len(s), dtype=bool)
+        for ser in series:
+            bad |= ~np.isfinite(ser.values)
+        if bad.any() or not s.ok:
+            if policy == 'error':
+                for ser in series:
+                    ser.validate()
+                s.validate()
+            probs = [f'{ser.field}: {q}' for ser in series for q in ser.problems()]
+            keep = _keep_mask(s.t_ns, bad)
+            removed = {'nonfinite': int(bad.sum()), 'backwards': int((~bad & ~keep).sum())}
+            self.skipped = removed
+            self.get_logger().warning(
+                f'{path} {topic}: skipping {removed["nonfinite"]} non-finite and '
+                f'{removed["backwards"]} non-increasing sample(s) of {len(s)} '
+                f'({"; ".join(probs)})')
+            t, x = s.t_ns[keep], s.values[keep]
+            zz = z.values[keep] if z is not None else None
+        else:
+            t, x, zz = s.t_ns, s.values, (z.values if z is not None else None)
+        src = pb.BagSource(t, x, zz, start_offset_s=float(self._p('start_offset_s')),
+                           duration_s=float(self._p('duration_s')), loop=bool(self._p('loop')),
+                           frame_id=s.frame_id, name=f'{path} {topic}')
+        self.get_logger().info(
+            f'bag {path} topic {topic} ({s.msgtype}) field {s.field}: {src.n} samples at '
+            f'{src.fs_hz:.3f} Hz, {src.rel[-1] * 1e-9:.3f} s, rate {self._p("rate")}, '
+            f'loop {src.loop}')
+        return src
+
+    def _generator_source(self, pb):
+        st = pb.GeneratorSettings(
+            kind=self._p('gen_kind'), amplitude=float(self._p('gen_amplitude')),
+            freq_hz=float(self._p('gen_freq_hz')), f0_hz=float(self._p('gen_f0_hz')),
+            f1_hz=float(self._p('gen_f1_hz')), sweep_s=float(self._p('gen_sweep_s')),
+            shock_start_s=float(self._p('gen_shock_start_s')),
+            shock_rise_s=float(self._p('gen_shock_rise_s')),
+            shock_duration_s=float(self._p('gen_shock_duration_s')),
+            fs_hz=float(self._p('gen_fs_hz')), duration_s=float(self._p('gen_duration_s')),
+            seed=int(self._p('gen_seed')))
+        first = self.get_clock().now().nanoseconds
+        src = pb.GeneratorSource(st, loop=bool(self._p('loop')), frame_id='floor',
+                                 first_stamp_ns=first)
+        self.get_logger().info(f'generator {st.kind}: amplitude {st.amplitude} m/s^2 at '
+                               f'{st.fs_hz} Hz, '
+                               f'{"endless" if src.n is None else f"{src.n} samples"}')
+        return src
+
+    # ----------------------------------------------------------------------- parameters
+    def _on_set(self, params):
+        for p in params:
+            if p.name == 'gen_amplitude' and not math.isfinite(float(p.value)):
+                return SetParametersResult(successful=False,
+                                           reason='gen_amplitude must be finite (m/s^2)')
+        return SetParametersResult(successful=True)
+
+    def _post_set(self, params):
+        if self.playback is None:
+            return
+        now = time.monotonic_ns()
+        with self._lock:
+            for p in params:
+                if p.name == 'rate':
+                    self.playback.set_rate(float(p.value), now)
+                    self.get_logger().info(f'rate -> {p.value}')
+                elif p.name == 'paused':
+                    (self.playback.pause if p.value else self.playback.resume)(now)
+                    self.get_logger().info('paused' if p.value else 'resumed')
+                elif p.name == 'gen_amplitude' and hasattr(self.source, 'settings'):
+                    self.source.settings.amplitude = float(p.value)
+                elif p.name == 'gen_freq_hz' and hasattr(self.source, 'settings'):
+                    self.source.settings.freq_hz = float(p.value)
+
+    def _pause_srv(self, request, response):
+        res = self.set_parameters([Parameter('paused', value=bool(request.data))])[0]
+        response.success = bool(res.successful)
+        with self._lock:
+            play_s = self.playback.play_ns(time.monotonic_ns()) * 1e-9
+        response.message = (('paused' if request.data else 'playing')
+                            + f' at {play_s:.3f} s of playback') if res.successful else res.reason
+        return response
+
+    # ----------------------------------------------------------------------- running
+    def start(self) -> None:
+        """Set up (raising on bad input) and start the publishing thread."""
+        self.setup()
+        if self.mode == 'none':
+            return
+        self._thread = threading.Thread(target=self._run_guarded, name='excitation_pub',
+                                        daemon=True)
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout_s)
+
+    def destroy_node(self):
+        self.stop()
+        return super().destroy_node()
+
+    def _run_guarded(self) -> None:
+        try:
+            self._run()
+        except Exception as exc:  # noqa: BLE001 - reported, node exits with status 2
+            self.error = exc
+            self.exit_code = 2
+            self.get_logger().error(f'excitation stopped: {type(exc).__name__}: {exc}')
+            self.exit_requested.set()
+
+    def _wait_for_subscribers(self) -> None:
+        want = int(self._p('wait_for_subscribers'))
+        if want <= 0:
+            return
+        deadline = time.monotonic() + float(self._p('wait_timeout_s'))
+        while not self._stop.is_set():
+            have = max(self.pub.get_subscription_count() if self.pub else 0,
+                       self.block_pub.get_subscription_count() if self.block_pub else 0)
+            if have >= want:
+                return
+            if time.monotonic() > deadline:
+                self.get_logger().warning(f'only {have} of {want} subscriber(s) after '
+                                          f'{self._p("wait_timeout_s")} s; starting anyway')
+                return
+            time.sleep(0.01)
+
+    def _run(self) -> None:
+        self._wait_for_subscribers()
+        delay = float(self._p('delay_s'))
+        if delay > 0 and self._stop.wait(delay):
+            return
+        self.done_pub.publish(self._Bool(data=False))
+        realtime = bool(self._p('realtime'))
+        burst = int(self._p('asap_burst'))
+        clock_period_ns = int(1e9 / float(self._p('clock_hz')))
+        self._ros_anchor = (self.get_clock().now().nanoseconds, time.monotonic_ns())
+        with self._lock:
+            self.playback.start(time.monotonic_ns())
+        while not self._stop.is_set():
+            now = time.monotonic_ns()
+            with self._lock:
+                pbk = self.playback
+                idx = pbk.due(now) if realtime else (
+                    pbk.take_all(burst) if not pbk.paused else np.zeros(0, np.int64))
+                if idx.size:
+                    t_rel = self.source.t_rel_ns(idx)
+                    x, z = self.source.values(idx)
+                    due_wall = pbk.origin_wall_ns + (t_rel - pbk.origin_play_ns) / pbk.rate
+                    play_now = pbk.play_ns(now)
+                    rate = pbk.rate
+                finished = pbk.finished
+                paused = pbk.paused
+                play_ns = pbk.play_ns(now)
+            if idx.size:
+                if self.stamp_mode == 'bag':
+                    stamps = self.source.first_stamp_ns + t_rel
+                else:
+                    ros_now = self._ros_anchor[0] + (now - self._ros_anchor[1])
+                    stamps = (ros_now - (play_now - t_rel) / rate).astype(np.int64)
+                self._emit(stamps, x, z)
+                if realtime:
+                    self.lateness_ns.append(now - due_wall)
+            if self.clock_pub is not None and now - self._last_clock_ns >= clock_period_ns:
+                self._publish_clock(play_ns)
+                self._last_clock_ns = now
+            if finished:
+                self._finish()
+                return
+            if not realtime and not paused:
+                if self.pub is not None and self.pub.get_subscription_count():
+                    self.pub.wait_for_all_acked(Duration(seconds=1.0))
+                continue
+            if paused:
+                self._stop.wait(0.02)
+                continue
+            with self._lock:
+                nxt = self.playback.due_wall_ns(self.playback.next_i)
+            sleep_ns = 20_000_000 if nxt is None else min(nxt - time.monotonic_ns(), 20_000_000)
+            if self.clock_pub is not None:
+                sleep_ns = min(sleep_ns, self._last_clock_ns + clock_period_ns
+                               - time.monotonic_ns())
+            if sleep_ns > 0:
+                time.sleep(sleep_ns * 1e-9)
+
+    def _publish_clock(self, play_ns: float) -> None:
+        msg = self._Clock()
+        t = int(self.source.first_stamp_ns + play_ns) if self.stamp_mode == 'bag' else \
+            int(self._ros_anchor[0] + play_ns)
+        msg.clock.sec, msg.clock.nanosec = t // 1_000_000_000, t % 1_000_000_000
+        self.clock_pub.publish(msg)
+
+    def _emit(self, stamps: np.ndarray, x: np.ndarray, z: np.ndarray | None) -> None:
+        from seat_twin.bags.io import ACCEL_STAMPED, serialize_fixed
+
+        if self.pub is not None:
+            doubles = np.zeros((stamps.size, 6))
+            doubles[:, 0] = x
+            if z is not None:
+                doubles[:, 2] = z
+            buf = serialize_fixed(ACCEL_STAMPED, stamps, doubles, self.frame_id)
+            raw = buf.tobytes()
+            L = buf.shape[1]
+            for k in range(stamps.size):
+                self.pub.publish(raw[k * L:(k + 1) * L])
+        self.published += int(stamps.size)
+        if self.block_pub is not None:
+            self._block_buf.append((stamps, np.asarray(x, float),
+                                    None if z is None else np.asarray(z, float)))
+            self._flush_blocks(final=False)
+
+    def _flush_blocks(self, final: bool) -> None:
+        from seat_twin.nodes.blocks import Block, pack
+
+        n = sum(b[0].size for b in self._block_buf)
+        if n == 0 or (n < self.block_size and not final):
+            return
+        st = np.concatenate([b[0] for b in self._block_buf])
+        xs = np.concatenate([b[1] for b in self._block_buf])
+        zs = None if self._block_buf[0][2] is None else \
+            np.concatenate([b[2] for b in self._block_buf])
+        k = 0
+        while n - k >= self.block_size or (final and k < n):
+            e = min(k + self.block_size, n)
+            ch = {'accel_x': xs[k:e]}
+            if zs is not None:
+                ch['accel_z'] = zs[k:e]
+            self.block_pub.publish(pack(Block(stamp_ns=st[k:e], channels=ch)))
+            self.blocks_published += 1
+            k = e
+        self._block_buf = [] if k >= n else [(st[k:], xs[k:], None if zs is None else zs[k:])]
+
+    def lateness_stats(self) -> dict[str, float]:
+        """Publish lateness vs the due time (ms): p50, p99, max, count (real-time mode)."""
+        if not self.lateness_ns:
+            return {'count': 0}
+        lat = np.concatenate(self.lateness_ns) * 1e-6
+        return {'count': int(lat.size), 'p50_ms': float(np.median(lat)),
+                'p99_ms': float(np.percentile(lat, 99)), 'max_ms': float(lat.max())}
+
+    def _finish(self) -> None:
+        if self.block_pub is not None:
+            self._flush_blocks(final=True)
+        self.done_pub.publish(self._Bool(data=True))
+        self.done = True
+        self.get_logger().info(
+            f'end of data: {self.published} samples, {self.blocks_published} blocks, skipped '
+            f'{self.skipped}, lateness {self.lateness_stats()}')
+        if self._p('exit_on_done'):
+            for pub in (self.pub, self.block_pub, self.done_pub):
+                if pub is not None and pub.get_subscription_count():
+                    pub.wait_for_all_acked(Duration(seconds=2.0))
+            self.exit_requested.set()
+
+
+def _keep_mask(t_ns: np.ndarray, bad: np.ndarray) -> np.ndarray:
+    """Samples kept by the 'skip' policy: not ``bad`` (non-finite), and stamp above every
+    earlier kept stamp (a stamp going backwards or repeating is dropped)."""
+    lowest = np.iinfo(np.int64).min
+    run_max = np.maximum.accumulate(np.where(bad, lowest, t_ns))
+    prev = np.concatenate(([lowest], run_max[:-1]))
+    return ~bad & (t_ns > prev)
+
+
+def main(args=None) -> int:
+    import sys
+    # the publishing thread must get the GIL promptly when a sample is due (default 5 ms)
+    sys.setswitchinterval(0.0005)
+    rclpy.init(args=args)
+    node = None
+    rc = 0
+    try:
+        node = ExcitationNode()
+        node.start()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while rclpy.ok() and not node.exit_requested.is_set():
+            executor.spin_once(timeout_sec=0.1)
+        rc = node.exit_code
+    except (KeyboardInterrupt, ExternalShutdownException):
+        rc = 0
+    except (SeatTwinError, OSError, ValueError, ParameterException) as exc:
+        msg = f'{type(exc).__name__}: {exc}'
+        if node is not None:
+            node.get_logger().error(msg)
+        else:  # pragma: no cover
+            print(f'excitation: error: {msg}', flush=True)
+        rc = 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return rc
+
+
+if __name__ == '__main__':
+    import sys
+    sys.exit(main())
