@@ -91,12 +91,19 @@ _OUT_FIELDS = ('seat_accel', 'lower_body_accel', 'upper_body_accel', 'travel',
                'travel_velocity', 'spring_force', 'damper_force', 'friction_force',
                'end_stop_force', 'seat_pan_force', 'backrest_force')
 _NOUT = len(_OUT_FIELDS)
-_NW = 12  # workspace rows
 
 
 # =========================================================================================
 # numba kernel
 # =========================================================================================
+# Every kernel function works on ONE flat float64 workspace ``W`` addressed by offsets (no
+# array views are created in the loop: views cost reference-count updates in numba).
+_OX, _OK1, _OK2, _OK3, _OK4, _OXT, _OX1, _OF1, _OXI = (k * _NX for k in range(9))
+_OG = 9 * _NX          # guards of the step end (3)
+_OG2 = _OG + 3         # guards during bisection (3)
+_NWORK = _OG2 + 3
+
+
 @njit(cache=True)
 def _af(th, a0, a1):
     """Floor acceleration [m/s²] at fraction ``th`` ∈ [0, 1] of the sample interval (FOH)."""
@@ -108,18 +115,18 @@ def _af(th, a0, a1):
 
 
 @njit(cache=True)
-def _connector(x, P):
-    """Body kinematics and connector tension: (G, d, ḋ, φ(d), θ, θ̇)."""
-    y0 = x[2]
-    y1 = x[3]
-    w0 = x[4]
-    w1 = x[5]
+def _connector(W, o, P):
+    """Body kinematics and connector tension of state W[o:o+6]: (G, d, ḋ, φ(d), θ, θ̇)."""
+    y0 = W[o + 2]
+    y1 = W[o + 3]
+    w0 = W[o + 4]
+    w1 = W[o + 5]
     z1 = P[_TB00] * y0 + P[_TB01] * y1
     th = P[_TB10] * y0 + P[_TB11] * y1
     z1d = P[_TB00] * w0 + P[_TB01] * w1
     thd = P[_TB10] * w0 + P[_TB11] * w1
-    d = z1 - x[0]
-    dd = z1d - x[1]
+    d = z1 - W[o]
+    dd = z1d - W[o + 1]
     phi = d
     soft = P[_SOFT]
     if soft > 0.0:
@@ -129,43 +136,45 @@ def _connector(x, P):
 
 
 @njit(cache=True)
-def _holding(x, af, P, es):
-    """D [N]: net force on the mobile part other than friction, at ż0 = 0 (uses x[0] only
-    for the seat; x[1] must be 0)."""
-    g = _connector(x, P)[0]
-    dh = g - P[_M0] * af - P[_KS] * x[0]
+def _holding(W, o, af, P, es):
+    """D [N]: net force on the mobile part other than friction, at ż0 = 0 (W[o+1] must be
+    0 for the connector damping to be the stuck one)."""
+    g = _connector(W, o, P)[0]
+    z0 = W[o]
+    dh = g - P[_M0] * af - P[_KS] * z0
     if es != 0:
-        dh -= P[_KB] * (x[0] - es * P[_STROKE])
+        dh -= P[_KB] * (z0 - es * P[_STROKE])
     return dh
 
 
 @njit(cache=True)
-def _rhs(x, af, P, stuck, s, es, dx):
-    """dx/dt of the augmented state (motion + energy quadratures) in mode (stuck, s, es)."""
-    g, d, dd, phi, th, thd = _connector(x, P)
-    w0 = x[4]
-    w1 = x[5]
+def _rhs(W, o, af, P, stuck, s, es, do):
+    """W[do:do+11] = d/dt of the augmented state W[o:o+11] (motion + energy quadratures) in
+    mode (stuck, s, es) under floor acceleration af."""
+    g, d, dd, phi, th, thd = _connector(W, o, P)
+    w0 = W[o + 4]
+    w1 = W[o + 5]
     qt = -P[_KROT] * th - P[_CROT] * thd
     i0 = P[_IN0]
     i1 = P[_IN1]
     # Tbᵀ Q − inertial a_f, Q = [−G, −K_rot θ − C2 θ̇]
     g0 = -P[_TB00] * g + P[_TB10] * qt - i0 * af
     g1 = -P[_TB01] * g + P[_TB11] * qt - i1 * af
-    dx[2] = w0
-    dx[3] = w1
-    dx[4] = P[_MI00] * g0 + P[_MI01] * g1
-    dx[5] = P[_MI10] * g0 + P[_MI11] * g1
+    W[do + 2] = w0
+    W[do + 3] = w1
+    W[do + 4] = P[_MI00] * g0 + P[_MI01] * g1
+    W[do + 5] = P[_MI10] * g0 + P[_MI11] * g1
     pin = -af * (i0 * w0 + i1 * w1)
     pbody = P[_CC] * dd * dd + P[_CROT] * thd * thd
     if stuck != 0 or P[_LOCKED] != 0.0:
-        dx[0] = 0.0
-        dx[1] = 0.0
+        W[do] = 0.0
+        W[do + 1] = 0.0
         pd = 0.0
         pf = 0.0
         pe = 0.0
     else:
-        z0 = x[0]
-        v0 = x[1]
+        z0 = W[o]
+        v0 = W[o + 1]
         m0 = P[_M0]
         cd = P[_CS] * (1.0 + P[_ASYM] * s)
         ff = P[_FF]
@@ -182,34 +191,34 @@ def _rhs(x, af, P, stuck, s, es, dx):
             pen = -P[_STROKE] - z0
             if pen > 0.0:
                 pe = P[_KB] * pen * v0
-        dx[0] = v0
-        dx[1] = f / m0 - af
+        W[do] = v0
+        W[do + 1] = f / m0 - af
         pin -= af * m0 * v0
         pd = cd * v0 * v0
         pf = ff * s * v0
-    dx[_X_EIN] = pin
-    dx[_X_EDAMP] = pd
-    dx[_X_EFRIC] = pf
-    dx[_X_EES] = pe
-    dx[_X_EBODY] = pbody
+    W[do + _X_EIN] = pin
+    W[do + _X_EDAMP] = pd
+    W[do + _X_EFRIC] = pf
+    W[do + _X_EES] = pe
+    W[do + _X_EBODY] = pbody
 
 
 @njit(cache=True)
-def _events(x, af, P, stuck, s, es, g):
-    """Guard functions of the mode; g[k] > 0 means guard k has been crossed.
+def _events(W, o, af, P, stuck, s, es, og):
+    """Guard functions of the mode at state W[o:]; W[og+k] > 0 means guard k has crossed.
 
-    g[0]: stuck -> |D| − F_f (breakaway); slipping -> −s ż0 (velocity reversal).
-    g[1], g[2]: forward / rear end stop; out of contact -> min(penetration, buffer force),
+    k = 0: stuck -> |D| − F_f (breakaway); slipping -> −s ż0 (velocity reversal).
+    k = 1, 2: forward / rear end stop; out of contact -> min(penetration, buffer force),
     in contact -> −buffer force (release).
     """
-    g[1] = -1.0
-    g[2] = -1.0
+    W[og + 1] = -1.0
+    W[og + 2] = -1.0
     if stuck != 0:
-        g[0] = abs(_holding(x, af, P, es)) - P[_FF]
+        W[og] = abs(_holding(W, o, af, P, es)) - P[_FF]
         return
-    z0 = x[0]
-    v0 = x[1]
-    g[0] = -s * v0
+    z0 = W[o]
+    v0 = W[o + 1]
+    W[og] = -s * v0
     if P[_ESON] == 0.0:
         return
     kb = P[_KB]
@@ -217,24 +226,24 @@ def _events(x, af, P, stuck, s, es, g):
     st = P[_STROKE]
     if es == 0:
         pen = z0 - st
-        g[1] = min(pen, kb * pen + cb * v0)
+        W[og + 1] = min(pen, kb * pen + cb * v0)
         pen = -st - z0
-        g[2] = min(pen, kb * pen - cb * v0)
+        W[og + 2] = min(pen, kb * pen - cb * v0)
     elif es > 0:
-        g[1] = -(kb * (z0 - st) + cb * v0)
+        W[og + 1] = -(kb * (z0 - st) + cb * v0)
     else:
-        g[2] = -(kb * (-st - z0) - cb * v0)
+        W[og + 2] = -(kb * (-st - z0) - cb * v0)
 
 
 @njit(cache=True)
-def _switch(k, x, af, P, stuck, s, es):
-    """New mode after guard ``k`` crossed at state x (may zero ż0)."""
+def _switch(k, W, af, P, stuck, s, es):
+    """New mode after guard ``k`` crossed at the state W[_OX:] (may zero ż0)."""
     if k == 0:
         if stuck != 0:                       # breakaway, in the direction of D
-            dh = _holding(x, af, P, es)
+            dh = _holding(W, _OX, af, P, es)
             return 0, (1 if dh >= 0.0 else -1), es
-        x[1] = 0.0                           # ż0 crossed 0: stick or reverse
-        dh = _holding(x, af, P, es)
+        W[_OX + 1] = 0.0                     # ż0 crossed 0: stick or reverse
+        dh = _holding(W, _OX, af, P, es)
         ff = P[_FF]
         if ff > 0.0 and abs(dh) <= ff:
             return 1, s, es
@@ -249,15 +258,15 @@ def _switch(k, x, af, P, stuck, s, es):
 
 
 @njit(cache=True)
-def _settle(x, af, P):
-    """Mode consistent with state x at the start or after a parameter change."""
+def _settle(W, af, P):
+    """Mode consistent with the state W[_OX:] at the start or after a parameter change."""
     if P[_LOCKED] != 0.0:
-        x[0] = 0.0
-        x[1] = 0.0
+        W[_OX] = 0.0
+        W[_OX + 1] = 0.0
         return 0, 1, 0
     es = 0
-    z0 = x[0]
-    v0 = x[1]
+    z0 = W[_OX]
+    v0 = W[_OX + 1]
     if P[_ESON] != 0.0:
         kb = P[_KB]
         cb = P[_CB]
@@ -270,7 +279,7 @@ def _settle(x, af, P):
             es = -1
     if v0 != 0.0:
         return 0, (1 if v0 > 0.0 else -1), es
-    dh = _holding(x, af, P, es)
+    dh = _holding(W, _OX, af, P, es)
     ff = P[_FF]
     if ff > 0.0 and abs(dh) <= ff:
         return 1, 1, es
@@ -278,33 +287,33 @@ def _settle(x, af, P):
 
 
 @njit(cache=True)
-def _rk4(x, k1, th0, th1, a0, a1, T, P, stuck, s, es, W, xo):
-    """One classical RK4 step from fraction th0 to th1 of the sample interval into xo."""
+def _rk4(W, th0, th1, a0, a1, T, P, stuck, s, es):
+    """One classical RK4 step of W[_OX:] (slope W[_OK1:] at its start) from fraction th0 to
+    th1 of the sample interval, into W[_OX1:]."""
     h = (th1 - th0) * T
     afm = _af(0.5 * (th0 + th1), a0, a1)
     afe = _af(th1, a0, a1)
-    xt = W[5]
-    k2 = W[2]
-    k3 = W[3]
-    k4 = W[4]
+    hh = 0.5 * h
     for j in range(_NX):
-        xt[j] = x[j] + 0.5 * h * k1[j]
-    _rhs(xt, afm, P, stuck, s, es, k2)
+        W[_OXT + j] = W[_OX + j] + hh * W[_OK1 + j]
+    _rhs(W, _OXT, afm, P, stuck, s, es, _OK2)
     for j in range(_NX):
-        xt[j] = x[j] + 0.5 * h * k2[j]
-    _rhs(xt, afm, P, stuck, s, es, k3)
+        W[_OXT + j] = W[_OX + j] + hh * W[_OK2 + j]
+    _rhs(W, _OXT, afm, P, stuck, s, es, _OK3)
     for j in range(_NX):
-        xt[j] = x[j] + h * k3[j]
-    _rhs(xt, afe, P, stuck, s, es, k4)
+        W[_OXT + j] = W[_OX + j] + h * W[_OK3 + j]
+    _rhs(W, _OXT, afe, P, stuck, s, es, _OK4)
     h6 = h / 6.0
     for j in range(_NX):
-        xo[j] = x[j] + h6 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+        W[_OX1 + j] = W[_OX + j] + h6 * (W[_OK1 + j] + 2.0 * (W[_OK2 + j] + W[_OK3 + j])
+                                         + W[_OK4 + j])
 
 
 @njit(cache=True)
-def _locate(k, x0, f0, x1, f1, th0, th1, a0, a1, T, P, stuck, s, es, xi, g):
-    """Fraction of the interval just after guard k's zero, on the step's cubic Hermite
-    interpolant (bisection; guard ≤ 0 at th0, > 0 at th1)."""
+def _locate(k, W, th0, th1, a0, a1, T, P, stuck, s, es):
+    """Fraction of the interval just after guard k's zero, on the cubic Hermite interpolant
+    of the step W[_OX:] -> W[_OX1:] (slopes W[_OK1:], W[_OF1:]); bisection, guard ≤ 0 at
+    th0 and > 0 at th1."""
     h = (th1 - th0) * T
     lo = th0
     hi = th1
@@ -319,9 +328,10 @@ def _locate(k, x0, f0, x1, f1, th0, th1, a0, a1, T, P, stuck, s, es, xi, g):
         h01 = t * t * (3.0 - 2.0 * t)
         h11 = -t * t * t1 * h
         for j in range(6):
-            xi[j] = h00 * x0[j] + h10 * f0[j] + h01 * x1[j] + h11 * f1[j]
-        _events(xi, _af(mid, a0, a1), P, stuck, s, es, g)
-        if g[k] > 0.0:
+            W[_OXI + j] = (h00 * W[_OX + j] + h10 * W[_OK1 + j] + h01 * W[_OX1 + j]
+                           + h11 * W[_OF1 + j])
+        _events(W, _OXI, _af(mid, a0, a1), P, stuck, s, es, _OG2)
+        if W[_OG2 + k] > 0.0:
             hi = mid
         else:
             lo = mid
@@ -330,14 +340,7 @@ def _locate(k, x0, f0, x1, f1, th0, th1, a0, a1, T, P, stuck, s, es, xi, g):
 
 @njit(cache=True)
 def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
-    """Integrate W[0] over one sample interval (floor accel a0 -> a1), with events."""
-    x = W[0]
-    k1 = W[1]
-    x1 = W[6]
-    f1 = W[7]
-    xi = W[8]
-    g = W[9]
-    g2 = W[10]
+    """Integrate W[_OX:] over one sample interval (floor accel a0 -> a1), with events."""
     locked = P[_LOCKED] != 0.0
     for j in range(nsub):
         th = j / nsub
@@ -345,47 +348,50 @@ def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
         count = 0
         while th < th_end:
             if not k1_valid:
-                _rhs(x, _af(th, a0, a1), P, stuck, s, es, k1)
+                _rhs(W, _OX, _af(th, a0, a1), P, stuck, s, es, _OK1)
             k1_valid = False
-            _rk4(x, k1, th, th_end, a0, a1, T, P, stuck, s, es, W, x1)
-            afe = _af(th_end, a0, a1)
+            _rk4(W, th, th_end, a0, a1, T, P, stuck, s, es)
             if locked or count >= _MAX_EVENTS:
-                x[:] = x1
+                for i in range(_NX):
+                    W[_OX + i] = W[_OX1 + i]
                 break
-            _events(x1, afe, P, stuck, s, es, g)
-            if g[0] <= 0.0 and g[1] <= 0.0 and g[2] <= 0.0:
-                x[:] = x1
+            afe = _af(th_end, a0, a1)
+            _events(W, _OX1, afe, P, stuck, s, es, _OG)
+            if W[_OG] <= 0.0 and W[_OG + 1] <= 0.0 and W[_OG + 2] <= 0.0:
+                for i in range(_NX):
+                    W[_OX + i] = W[_OX1 + i]
                 break
-            _rhs(x1, afe, P, stuck, s, es, f1)
+            _rhs(W, _OX1, afe, P, stuck, s, es, _OF1)
             best = th_end
             which = -1
             for k in range(3):
-                if g[k] > 0.0:
-                    tk = _locate(k, x, k1, x1, f1, th, th_end, a0, a1, T, P, stuck, s, es,
-                                 xi, g2)
+                if W[_OG + k] > 0.0:
+                    tk = _locate(k, W, th, th_end, a0, a1, T, P, stuck, s, es)
                     if which < 0 or tk < best:
                         best = tk
                         which = k
             if best < th_end:
                 # re-integrate from the step start to the event
-                _rk4(x, k1, th, best, a0, a1, T, P, stuck, s, es, W, x1)
-            x[:] = x1
+                _rk4(W, th, best, a0, a1, T, P, stuck, s, es)
+            for i in range(_NX):
+                W[_OX + i] = W[_OX1 + i]
             th = best
-            stuck, s, es = _switch(which, x, _af(th, a0, a1), P, stuck, s, es)
+            stuck, s, es = _switch(which, W, _af(th, a0, a1), P, stuck, s, es)
             count += 1
     return stuck, s, es
 
 
 @njit(cache=True)
-def _output(x, af, P, stuck, s, es, dx, out, stuck_out, es_out, i):
-    """Write the outputs of sample i from state x (dx receives dx/dt: the next k1)."""
-    _rhs(x, af, P, stuck, s, es, dx)
-    g, d, dd, phi, th, thd = _connector(x, P)
-    z1dd = P[_TB00] * dx[4] + P[_TB01] * dx[5]
-    thdd = P[_TB10] * dx[4] + P[_TB11] * dx[5]
-    z0 = x[0]
-    v0 = x[1]
-    out[0, i] = dx[1] + af
+def _output(W, af, P, stuck, s, es, out, stuck_out, es_out, i):
+    """Write the outputs of sample i from the state W[_OX:]; W[_OK1:] receives its slope
+    (the first k1 of the next interval)."""
+    _rhs(W, _OX, af, P, stuck, s, es, _OK1)
+    g, d, dd, phi, th, thd = _connector(W, _OX, P)
+    z1dd = P[_TB00] * W[_OK1 + 4] + P[_TB01] * W[_OK1 + 5]
+    thdd = P[_TB10] * W[_OK1 + 4] + P[_TB11] * W[_OK1 + 5]
+    z0 = W[_OX]
+    v0 = W[_OX + 1]
+    out[0, i] = W[_OK1 + 1] + af
     out[1, i] = z1dd + af
     out[2, i] = z1dd + P[_L] * thdd + af
     out[3, i] = z0
@@ -421,9 +427,8 @@ def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
     for i in range(n):
         if not math.isfinite(a[i]):
             return i
-    x = W[0]
     for j in range(_NX):
-        x[j] = S[j]
+        W[_OX + j] = S[j]
     a_prev = S[_S_APREV]
     started = S[_S_STARTED] != 0.0
     stuck = int(S[_S_STUCK])
@@ -436,18 +441,18 @@ def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
         if not started:
             started = True
             recheck = False
-            stuck, s, es = _settle(x, ak, P)
+            stuck, s, es = _settle(W, ak, P)
         else:
             if recheck:
                 recheck = False
                 k1_valid = False
-                stuck, s, es = _settle(x, a_prev, P)
+                stuck, s, es = _settle(W, a_prev, P)
             stuck, s, es = _interval(W, a_prev, ak, T, nsub, P, stuck, s, es, k1_valid)
-        _output(x, ak, P, stuck, s, es, W[1], out, stuck_out, es_out, i)
-        k1_valid = True     # W[1] = dx/dt at (x, ak): the first k1 of the next interval
+        _output(W, ak, P, stuck, s, es, out, stuck_out, es_out, i)
+        k1_valid = True     # W[_OK1:] = slope at (state, ak): the next interval's first k1
         a_prev = ak
     for j in range(_NX):
-        S[j] = x[j]
+        S[j] = W[_OX + j]
     S[_S_APREV] = a_prev
     S[_S_STARTED] = 1.0 if started else 0.0
     S[_S_STUCK] = stuck
@@ -459,8 +464,8 @@ def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
 
 @njit(cache=True)
 def _stored(x, P):
-    """Stored energy [J]: relative kinetic + springs + buffers."""
-    g, d, dd, phi, th, thd = _connector(x, P)
+    """Stored energy [J] of state x[0:6]: relative kinetic + springs + buffers."""
+    g, d, dd, phi, th, thd = _connector(x, 0, P)
     z0 = x[0]
     v0 = x[1]
     w0 = x[4]
@@ -622,7 +627,7 @@ class TwinStepper:
         self._T = 1.0 / self.fs_hz
         self._nsub = max(1, int(math.ceil(self._T / MAX_SUBSTEP_S - 1e-9)))
         self._S = np.zeros(_NS)
-        self._W = np.zeros((_NW, _NX))
+        self._W = np.zeros(_NWORK)
         self.n_samples = 0
         self.params = _as_params(params)
         self._P = _pack(self.params)
@@ -732,7 +737,7 @@ def _warm_up() -> None:
     P = _pack(TwinParams())
     S = np.zeros(_NS)
     S[_S_SIGN] = 1.0
-    W = np.zeros((_NW, _NX))
+    W = np.zeros(_NWORK)
     a = np.array([0.0, 1.0, -1.0])
     out = np.empty((_NOUT, 3))
     _run(a, P, S, W, out, np.empty(3, np.bool_), np.empty(3, np.int8), 1, 1e-3)
