@@ -25,11 +25,16 @@ scaled by the residual variance. Two versions are returned:
 
 - ``standard_errors_independent``: s² (JᵀJ)⁻¹ with s² = rᵀr / (m − p) — the textbook formula,
   which assumes independent frequency bins;
-- ``standard_errors`` (the reported ones): Welch bins are not independent — with a Hann window
-  the errors of neighbouring bins correlate by 4/9 (next but one: 1/36). With that banded
-  correlation matrix R (same for real and imaginary parts) the covariance is the sandwich
-  s_R² (JᵀJ)⁻¹ JᵀRJ (JᵀJ)⁻¹ with s_R² = rᵀr / tr((I − P) R), P the hat matrix. It is
-  about 1.4 × the independent-bin value for smooth Jacobians.
+- ``standard_errors`` (the reported ones): Welch bins are not independent. Measurement noise
+  makes the errors of neighbouring bins correlate by the window's (2/3)² = 4/9 (Hann; next but
+  one 1/36), while the leakage error of H1 (response to excitation outside each segment) is
+  nearly uncorrelated; on a 150 s, 30 dB record both matter. So the lag-1 and lag-2
+  correlations ρ_j are estimated from the residuals themselves (clipped to [0, window value];
+  :func:`residual_bin_correlation`) and, with R the banded correlation matrix (same for real and
+  imaginary parts), the covariance is the sandwich s_R² (JᵀJ)⁻¹ JᵀRJ (JᵀJ)⁻¹ with
+  s_R² = rᵀr / tr((I − P) R), P the hat matrix. Over repeated seeds these intervals cover the
+  true values at close to their nominal rate (``test/test_identify_fit.py``); the
+  independent-bin ones are ~1.2–1.4 × too narrow.
 
 Both assume the model is correct (no model error), the residuals are Gaussian and small enough
 for the linearisation, and the per-bin variances are right up to one common factor (that factor
@@ -106,6 +111,7 @@ class FitResult:
     Attributes
     ----------
     names : fitted flat names; values : fitted values (units of each parameter)
+    bin_correlation : ρ_j used for ``standard_errors``
     initial : starting values
     standard_errors : correlated-bin standard errors (see module docstring), same units
     standard_errors_independent : independent-bin standard errors
@@ -138,6 +144,7 @@ class FitResult:
     chi2_reduced: float
     scale_correlated: float
     n_bins: int
+    bin_correlation: np.ndarray
     success: bool
     message: str
     nfev: int
@@ -167,6 +174,7 @@ class FitResult:
                       if k in FITTABLE and k not in self.names},
             'posture': self.params.posture_backrest,
             'residual_rms_kg': self.residual_rms_kg, 'chi2_reduced': self.chi2_reduced,
+            'bin_correlation': self.bin_correlation,
             'n_bins': self.n_bins, 'band_hz': [float(self.freq_hz[0]), float(self.freq_hz[-1])],
             'success': self.success, 'message': self.message, 'nfev': self.nfev,
             'assumptions': self.assumptions,
@@ -175,6 +183,32 @@ class FitResult:
             'fitted_magnitude_kg': np.abs(self.fitted),
             'fitted_phase_deg': np.degrees(np.angle(self.fitted)),
         }
+
+
+#: Correlation of the H1 errors of bins 0, 1, 2 apart for measurement noise, Hann window.
+HANN_BIN_CORRELATION = (1.0, 4.0 / 9.0, 1.0 / 36.0)
+
+
+def residual_bin_correlation(r_re: np.ndarray, r_im: np.ndarray,
+                             bound: Sequence[float] = HANN_BIN_CORRELATION) -> np.ndarray:
+    """Lag-j autocorrelation of the weighted residuals along frequency (real and imaginary
+    sequences pooled), clipped to [0, bound_j], for j < len(bound).
+
+    Why estimate it: measurement noise gives the window's correlation (Hann 4/9 for adjacent
+    bins), but the other error of H1 — leakage of the response to excitation outside each
+    segment — is nearly uncorrelated from bin to bin; at 30 dB SNR on a 150 s record the two
+    are of similar size, so the true correlation lies in between and is read off the data.
+    """
+    bound = np.asarray(bound, dtype=float)
+    out = np.ones(bound.size)
+    den = float(r_re @ r_re + r_im @ r_im)
+    for j in range(1, bound.size):
+        if j >= r_re.size or den <= 0:
+            out[j] = 0.0
+            continue
+        num = float(r_re[:-j] @ r_re[j:] + r_im[:-j] @ r_im[j:])
+        out[j] = min(max(num / den, 0.0), bound[j])
+    return out
 
 
 def _toeplitz_correlation(n: int, rho: np.ndarray) -> np.ndarray:
@@ -190,7 +224,8 @@ def _toeplitz_correlation(n: int, rho: np.ndarray) -> np.ndarray:
 
 def fit_apparent_mass(freq_hz, measured, variance, base: TwinParams,
                       free: str | Sequence[str] | None = None, *,
-                      bin_correlation: np.ndarray | None = None,
+                      bin_correlation: str | Sequence[float] = 'residuals',
+                      window_correlation: Sequence[float] | None = None,
                       bound_factor: float = 100.0) -> FitResult:
     """Fit parameters ``free`` of ``base`` to a measured complex apparent mass.
 
@@ -202,8 +237,11 @@ def fit_apparent_mass(freq_hz, measured, variance, base: TwinParams,
         only the relative values matter for the estimates, the common scale is re-estimated.
     base : fixed parameters, posture and the starting values of ``free``.
     free : flat names / aliases (``"k1,c1,c2"``); default :func:`default_free` of the posture.
-    bin_correlation : ρ_j of the errors of bins j apart (default: Hann, ``[1, 4/9, 1/36]``);
-        ``[1]`` treats bins as independent.
+    bin_correlation : ρ_j of the errors of bins j apart used for the standard errors:
+        ``'residuals'`` (default) estimates them from the fit residuals, bounded by
+        ``window_correlation``; an array fixes them (``[1]``: independent bins).
+    window_correlation : ρ_j of pure measurement noise for the Welch window (default Hann,
+        ``[1, 4/9, 1/36]``; :func:`seat_twin.identify.spectra.bin_error_correlation`).
     bound_factor : log-bounds [θ0/factor, θ0·factor].
 
     Returns
@@ -277,8 +315,15 @@ def fit_apparent_mass(freq_hz, measured, variance, base: TwinParams,
     jtj_inv = np.linalg.inv(jac.T @ jac)
     s2_ind = float(r @ r) / (m - p)
     cov_ind = s2_ind * jtj_inv
-    rho = np.array([1.0, 4.0 / 9.0, 1.0 / 36.0]) if bin_correlation is None else \
-        np.asarray(bin_correlation, dtype=float)
+    bound = np.array(HANN_BIN_CORRELATION if window_correlation is None else
+                     window_correlation, dtype=float)
+    if isinstance(bin_correlation, str):
+        if bin_correlation != 'residuals':
+            raise ParameterError(f"bin_correlation must be 'residuals' or an array, got "
+                                 f"{bin_correlation!r}")
+        rho = residual_bin_correlation(r[:f.size], r[f.size:], bound)
+    else:
+        rho = np.asarray(bin_correlation, dtype=float)
     rb = _toeplitz_correlation(f.size, rho)
     jr, ji = jac[:f.size], jac[f.size:]
     jrj = jr.T @ rb @ jr + ji.T @ rb @ ji          # Jᵀ R J, R = diag(Rb, Rb)
@@ -302,13 +347,15 @@ def fit_apparent_mass(freq_hz, measured, variance, base: TwinParams,
         log_standard_errors=se_log, log_standard_errors_independent=se_log_ind,
         correlation=corr, params=fitted_params, freq_hz=f, measured=h, fitted=fitted,
         sigma=np.sqrt(var), residual_rms_kg=float(np.sqrt(np.mean(np.abs(h - fitted) ** 2))),
-        chi2_reduced=s2_ind, scale_correlated=s2_cor, n_bins=int(f.size),
+        chi2_reduced=s2_ind, scale_correlated=s2_cor, n_bins=int(f.size), bin_correlation=rho,
         success=bool(res.success) and not at_bound, message=msg, nfev=int(res.nfev),
         assumptions=[
             'model correct (no model error); residuals Gaussian, linearisation valid',
             'per-bin variances right up to one common factor (estimated from the residuals)',
             'standard_errors: Welch bin errors correlated as rho = '
-            f'{[round(float(v), 4) for v in rho]} (window), same for real and imaginary parts',
+            f'{[round(float(v), 4) for v in rho]} for bins 0, 1, 2.. apart '
+            f'({"from the residuals, bounded by the window" if isinstance(bin_correlation, str) else "given"}), '
+            'same for real and imaginary parts, no real/imaginary cross-correlation',
             'standard_errors_independent: frequency bins independent',
         ])
 
@@ -334,15 +381,16 @@ def _unidentifiable(names, jn, posture) -> str:
             f'posture {posture!r}{hint}')
 
 
-__all__ = ['ALIASES', 'FITTABLE', 'FitResult', 'default_free', 'fit_apparent_mass',
+__all__ = ['ALIASES', 'FITTABLE', 'HANN_BIN_CORRELATION', 'FitResult', 'default_free',
+           'fit_apparent_mass', 'residual_bin_correlation',
            'resolve_free']
 
 
 def fit_estimate(estimate, base: TwinParams, free: str | Sequence[str] | None = None,
                  **kwargs) -> FitResult:
     """:func:`fit_apparent_mass` on an :class:`~seat_twin.identify.spectra.ApparentMassEstimate`
-    (its bins, variances and window bin correlation)."""
-    kwargs.setdefault('bin_correlation', estimate.bin_correlation)
+    (its bins, variances and its window's bin correlation as the bound)."""
+    kwargs.setdefault('window_correlation', estimate.bin_correlation[:3])
     return fit_apparent_mass(estimate.freq_hz, estimate.apparent_mass, estimate.variance, base,
                              free, **kwargs)
 

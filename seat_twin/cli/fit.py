@@ -1,0 +1,102 @@
+"""``seat-twin fit``: fit the seated-human model to a shaker-test apparent mass (§4.2).
+
+Measures the apparent mass as ``seat-twin apparent-mass`` does (same options), then fits the
+model's complex apparent mass on a rigid seat to it: coherence-weighted nonlinear least
+squares on real and imaginary parts, parameters in log scale with bounds
+(:mod:`seat_twin.identify.fit`). Default free parameters follow the paper: backrest ``off`` ->
+K1, C1, C2 with K2 (and M1, M2, L) fixed; ``lumbar`` -> Mi, K3, C3; ``whole`` -> K3, C3, with
+the base body fixed. Fixed values and starting values come from ``--preset`` (Table 2) and
+``-p NAME=VALUE``. Reports the parameters with standard errors (bin-correlation corrected; the
+independent-bin values too), the residual, and draws measured vs fitted (Fig. 11 analogue).
+
+Example (the bundled bags; start from the flat-rigid-surface values)::
+
+    seat-twin fit --bag bags/shaker_industrial_off --seat-bag bags/shaker_seat_alone \\
+        --posture off --free k1,c1,c2 --preset flat_rigid --plot fit.png
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+
+log = logging.getLogger('seat_twin.cli.fit')
+
+
+def register(subparsers) -> None:
+    from seat_twin.cli.apparent_mass import add_measurement_options
+
+    p = subparsers.add_parser('fit', help='fit the human model to a measured apparent mass',
+                              description=__doc__,
+                              formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_measurement_options(p)
+    p.add_argument('--posture', choices=('off', 'lumbar', 'whole'), default='off',
+                   help='back contact of the test (default off)')
+    p.add_argument('--free', default=None,
+                   help='comma-separated parameters to fit: k1,c1,k2,c2,m1,m2,l,mi,k3,c3 or '
+                        'flat names (default: by posture, see above)')
+    p.add_argument('--preset', default='industrial_seat',
+                   help='Table 2 surface giving fixed and starting values (default '
+                        'industrial_seat; flat_rigid, rigid_foam_20mm)')
+    p.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
+                   help='set a fixed or starting value by flat name, e.g. -p body.k1=12000 '
+                        '(repeatable)')
+    p.add_argument('--independent-bins', action='store_true',
+                   help='report standard errors assuming independent frequency bins')
+    p.add_argument('--plot', default=None, metavar='FILE', help='draw measured vs fitted')
+    p.add_argument('--json', action='store_true', help='print one JSON object')
+    p.set_defaults(func=run)
+
+
+def base_from_args(args):
+    """TwinParams of ``--preset``, ``--posture`` and ``-p`` (ParameterError names bad ones)."""
+    from seat_twin.errors import ParameterError
+    from seat_twin.model.params import coerce, human_preset
+
+    flat = {'posture.backrest': args.posture}
+    for item in args.param or []:
+        name, sep, value = item.partition('=')
+        if not sep or not name.strip():
+            raise ParameterError(f'-p {item!r}: expected NAME=VALUE, e.g. -p body.k1=12000')
+        from seat_twin.identify.fit import ALIASES
+        name = ALIASES.get(name.strip().lower(), name.strip())
+        flat[name] = coerce(name, value.strip(), source='-p')
+    return human_preset(args.preset).replace(**flat)
+
+
+def run(args) -> int:
+    from seat_twin.cli._common import print_json
+    from seat_twin.cli.apparent_mass import estimate_from_args
+    from seat_twin.identify.fit import fit_estimate
+
+    base = base_from_args(args)
+    est = estimate_from_args(args)
+    kw = {'bin_correlation': [1.0]} if args.independent_bins else {}
+    res = fit_estimate(est, base, args.free, **kw)
+    if args.plot:
+        from seat_twin.identify.plot import plot_fit
+        plot_fit(res, args.plot)
+        log.info('wrote %s', args.plot)
+    if args.json:
+        out = res.as_dict()
+        out.update({'bag': args.bag, 'seat_bag': args.seat_bag, 'preset': args.preset,
+                    'welch': est.welch.as_dict(), 'plot': args.plot,
+                    'standard_errors': 'independent bins' if args.independent_bins
+                    else 'Welch bin correlation'})
+        print_json(out)
+        return 0 if res.success else 1
+    print(f'fit of the {args.posture!r}-backrest model to {args.bag}'
+          + (f' minus {args.seat_bag}' if args.seat_bag else '')
+          + f', {res.freq_hz[0]:g}-{res.freq_hz[-1]:g} Hz, {res.n_bins} bins')
+    print('  parameter                     value      std.err.  rel.    start')
+    for n, v, s, ls, i in zip(res.names, res.values, res.standard_errors,
+                              res.log_standard_errors, res.initial):
+        from seat_twin.model.params import PARAMETERS
+        unit = PARAMETERS[n].unit
+        print(f'  {n:26s} {v:11.5g} {s:11.3g}  {ls:6.2%}  {i:9.5g} {unit}')
+    print(f'  residual rms {res.residual_rms_kg:.3g} kg, chi2/dof {res.chi2_reduced:.3g}, '
+          f'{res.nfev} evaluations, {res.message}')
+    print('  standard errors: ' + ('independent bins' if args.independent_bins else
+                                   'Hann bin correlation accounted for (sandwich)'))
+    if args.plot:
+        print(f'  figure: {args.plot}')
+    return 0 if res.success else 1
