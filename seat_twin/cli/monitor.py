@@ -1,0 +1,189 @@
+"""``seat-twin monitor``: live terminal view of a running graph, for shaker tests.
+
+``seat-twin monitor [--period S] [--duration S] [--once] [--json]``
+
+Follows ``/diagnostics`` (the ``seat``, ``twin`` and ``constraints`` nodes publish everything
+there) and redraws a text view every ``--period`` seconds: SEAT1 / SEAT2 / SEAT_vdv of the twin
+and of the rig side by side, overall aw and running rms, VDV, the A(8) projection against
+directive 2002/44/EC (action value 0.5, limit value 1.15 m/s^2), the twin's input counters and
+parameters, each §5.2 constraint with its verdict, and the end-stop hits.
+
+``--once`` prints one view as soon as a ``seat`` status arrived (waiting at most ``--duration``,
+default 10 s; exit status 1 if nothing came); ``--duration S`` stops after S seconds;
+``--json`` prints the collected statuses as one JSON object instead of the text view.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+
+def register(subparsers) -> None:
+    """Add the ``monitor`` subcommand."""
+    p = subparsers.add_parser(
+        'monitor', help='live terminal view of a running graph (SEAT, aw, VDV, A(8), constraints)',
+        description='Live view of the twin graph from /diagnostics: SEAT of twin and rig, aw, '
+                    'VDV, A(8) projection vs directive 2002/44/EC, constraint status, end-stop '
+                    'hits.')
+    p.add_argument('--period', type=float, default=1.0, metavar='S', help='refresh period (s)')
+    p.add_argument('--duration', type=float, default=None, metavar='S',
+                   help='stop after S seconds (with --once: wait at most S s, default 10)')
+    p.add_argument('--once', action='store_true', help='print one view and exit')
+    p.add_argument('--json', action='store_true', help='print the statuses as JSON')
+    p.set_defaults(func=run)
+
+
+def _f(vals: dict, key: str) -> float:
+    try:
+        return float(vals[key])
+    except (KeyError, TypeError, ValueError):
+        return math.nan
+
+
+def _num(x: float, fmt: str = '.4f') -> str:
+    return '   -   ' if not math.isfinite(x) else format(x, fmt)
+
+
+def directive_verdict(a8: float) -> str:
+    """Text verdict of an A(8) value against directive 2002/44/EC."""
+    from seat_twin.iso2631.exposure import A8_ACTION_M_S2, A8_LIMIT_M_S2
+
+    if not math.isfinite(a8):
+        return '-'
+    if a8 >= A8_LIMIT_M_S2:
+        return f'ABOVE LIMIT {A8_LIMIT_M_S2}'
+    if a8 >= A8_ACTION_M_S2:
+        return f'above action {A8_ACTION_M_S2}'
+    return f'below action {A8_ACTION_M_S2}'
+
+
+def render(statuses: dict[str, dict], levels: dict[str, int] | None = None,
+           messages: dict[str, str] | None = None, title: str = 'seat_twin monitor') -> str:
+    """The text view of the latest statuses (name -> {key: value strings})."""
+    levels = levels or {}
+    messages = messages or {}
+    out = [f'{title}   {time.strftime("%H:%M:%S")}']
+    sources = sorted(n[len('seat: '):] for n in statuses if n.startswith('seat: '))
+    out.append('')
+    out.append(f'{"source":<8}{"samples":>9}{"SEAT1":>9}{"SEAT2":>9}{"SEAT_vdv":>9}'
+               f'{"aw seat":>9}{"aw base":>9}{"rms seat":>9}{"VDV seat":>9}{"A(8)":>8}  '
+               'directive 2002/44/EC')
+    if not sources:
+        out.append('  (no seat node status yet)')
+    for s in sources:
+        v = statuses[f'seat: {s}']
+        a8 = _f(v, 'A8')
+        out.append(f'{s:<8}{int(_f(v, "samples")) if math.isfinite(_f(v, "samples")) else 0:>9}'
+                   f'{_num(_f(v, "SEAT1")):>9}{_num(_f(v, "SEAT2")):>9}'
+                   f'{_num(_f(v, "SEAT_vdv")):>9}{_num(_f(v, "seat/aw_wd"), ".3f"):>9}'
+                   f'{_num(_f(v, "base/aw_wd"), ".3f"):>9}{_num(_f(v, "seat/rms_wd"), ".3f"):>9}'
+                   f'{_num(_f(v, "seat/vdv_wd"), ".3f"):>9}{_num(a8, ".3f"):>8}  '
+                   f'{directive_verdict(a8)}')
+    out.append('  (aw, rms [m/s^2] Wd on the seat/lower body; VDV [m/s^1.75]; rms running, '
+               'tau 1 s; A(8) = 1.4 aw sqrt(T/8 h))')
+    twin = statuses.get('twin: input')
+    if twin:
+        out.append('')
+        out.append(f'twin input: {twin.get("samples_in", 0)} samples in, '
+                   f'{twin.get("samples_out", 0)} integrated at {twin.get("sample_rate_hz")} Hz; '
+                   f'{twin.get("nonfinite", 0)} non-finite, {twin.get("gaps", 0)} gaps '
+                   f'({_num(_f(twin, "gap_s"), ".2f")} s), {twin.get("backwards", 0)} backwards, '
+                   f'{twin.get("restarts", 0)} restarts; {twin.get("msgs_in_per_s")} msg/s in, '
+                   f'{twin.get("msgs_out_per_s")} msg/s out ({twin.get("transport")})')
+    model = statuses.get('twin: model')
+    if model:
+        out.append(f'twin parameters: Ks {model.get("suspension.stiffness")} N/m, Cs '
+                   f'{model.get("suspension.damping")} N.s/m, stroke '
+                   f'{model.get("suspension.stroke")} m, backrest {model.get("posture.backrest")}'
+                   f', locked {model.get("suspension.locked")} (version '
+                   f'{model.get("param_version")})')
+    cons = statuses.get('constraints: summary')
+    if cons:
+        out.append('')
+        out.append(f'constraints (§5.2): {cons.get("verdict")}  at '
+                   f'{_num(_f(cons, "frequency_hz"), ".3f")} Hz ({cons.get("frequency_source")}),'
+                   f' {_num(_f(cons, "accel_rms"), ".3f")} m/s^2 rms '
+                   f'({cons.get("accel_rms_source")}); end-stop hits '
+                   f'{cons.get("end_stop_hits")} (fwd {cons.get("end_stop_hits_forward")}, back '
+                   f'{cons.get("end_stop_hits_backward")})')
+        for name in sorted(n for n in statuses if n.startswith('constraints: (')):
+            v = statuses[name]
+            out.append(f'  {name[len("constraints: "):]:<40} {_num(_f(v, "value"), ".4g"):>10} '
+                       f'< {_num(_f(v, "limit"), ".4g"):<8} {v.get("unit", ""):<2} '
+                       f'margin {_num(_f(v, "normalised_margin"), "+.3f")}  {v.get("verdict")}')
+    return '\n'.join(out)
+
+
+def run(args) -> int:
+    import os
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from seat_twin.cli._common import print_json
+    from seat_twin.nodes._common import RESULT_QOS
+
+    statuses: dict[str, dict] = {}
+    levels: dict[str, int] = {}
+    messages: dict[str, str] = {}
+
+    def on_diag(msg):
+        for st in msg.status:
+            statuses[st.name] = {kv.key: kv.value for kv in st.values}
+            levels[st.name] = st.level[0] if isinstance(st.level, bytes) else int(st.level)
+            messages[st.name] = st.message
+
+    ctx = Context()
+    rclpy.init(context=ctx)
+    node = rclpy.create_node(f'seat_twin_monitor_{os.getpid()}', context=ctx)
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diag, RESULT_QOS)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    tty = sys.stdout.isatty() and not args.json
+    limit = args.duration if args.duration is not None else (10.0 if args.once else None)
+    t0 = time.monotonic()
+    next_draw = t0 + (0 if not args.once else 0)
+    code = 0
+    try:
+        while True:
+            ex.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            have_seat = any(n.startswith('seat: ') for n in statuses)
+            if args.once:
+                if have_seat and now - t0 > 0.3:
+                    ex.spin_once(timeout_sec=0.3)  # the other nodes' statuses of this round
+                    break
+                if limit is not None and now - t0 > limit:
+                    code = 1
+                    break
+                continue
+            if now >= next_draw:
+                next_draw = now + args.period
+                if args.json:
+                    print_json(statuses)
+                else:
+                    text = render(statuses, levels, messages)
+                    sys.stdout.write(('\x1b[H\x1b[2J' if tty else '\n') + text + '\n')
+                    sys.stdout.flush()
+            if limit is not None and now - t0 > limit:
+                break
+        if args.once:
+            if args.json:
+                print_json(statuses)
+            else:
+                print(render(statuses, levels, messages))
+            if code:
+                print('seat-twin monitor: no seat node status received on /diagnostics within '
+                      f'{limit:g} s (is the graph running on this ROS_DOMAIN_ID?)',
+                      file=sys.stderr)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    return code
