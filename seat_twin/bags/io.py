@@ -12,7 +12,7 @@ Supported message types and fields (values in SI units, m/s^2 for accelerations,
 ``sensor_msgs/msg/Imu``             ``linear_acceleration.{x,y,z}`` (alias ``accel.linear.*``),
                                     ``angular_velocity.{x,y,z}``, ``orientation.{x,y,z,w}``
 ``geometry_msgs/msg/Vector3Stamped``  ``vector.{x,y,z}``
-``geometry_msgs/msg/WrenchStamped`` ``force.{x,y,z}``, ``torque.{x,y,z}``
+``geometry_msgs/msg/WrenchStamped`` ``wrench.force.{x,y,z}`` (alias ``force.*``), ``wrench.torque.*``
 ================================  ===============================================================
 
 Time base: every sample is stamped with its **header stamp** (``t_ns``, integer ns); the bag's
@@ -70,7 +70,7 @@ _LAYOUTS: dict[str, list[str]] = {
           + _names('angular_velocity') + _cov('angular_velocity_covariance')
           + _names('linear_acceleration') + _cov('linear_acceleration_covariance')),
     VECTOR3_STAMPED: _names('vector'),
-    WRENCH_STAMPED: _names('force') + _names('torque'),
+    WRENCH_STAMPED: _names('wrench.force') + _names('wrench.torque'),
 }
 SUPPORTED_TYPES = tuple(_LAYOUTS)
 
@@ -79,7 +79,7 @@ _WRITE_VECTOR = {
     ACCEL_STAMPED: 'accel.linear',
     IMU: 'linear_acceleration',
     VECTOR3_STAMPED: 'vector',
-    WRENCH_STAMPED: 'force',
+    WRENCH_STAMPED: 'wrench.force',
 }
 
 _SHORT_TYPES = {t.split('/')[-1]: t for t in SUPPORTED_TYPES}
@@ -96,7 +96,8 @@ def normalize_msgtype(msgtype: str) -> str:
 def resolve_field(msgtype: str, field: str) -> tuple[str, int]:
     """Map ``field`` of ``msgtype`` to its canonical name and double index in the layout.
 
-    ``accel.linear.*`` is accepted for Imu as an alias of ``linear_acceleration.*``.
+    ``accel.linear.*`` is accepted for Imu as an alias of ``linear_acceleration.*``, and
+    ``force.*`` / ``torque.*`` for WrenchStamped as ``wrench.force.*`` / ``wrench.torque.*``.
 
     Raises:
         BagError: the type is unsupported or the field does not exist (lists the valid fields).
@@ -109,6 +110,8 @@ def resolve_field(msgtype: str, field: str) -> tuple[str, int]:
     name = field
     if mt == IMU and field.startswith('accel.linear.'):
         name = 'linear_acceleration.' + field.split('.')[-1]
+    if mt == WRENCH_STAMPED and field.startswith(('force.', 'torque.')):
+        name = 'wrench.' + field
     if name not in layout:
         valid = [f for f in layout if '[' not in f]
         raise BagError(f'field {field!r} does not exist in {mt}; expected one of {valid}')
@@ -589,10 +592,12 @@ def write_bag(path: str | Path,
 
     Args:
         path: directory to create; must not exist.
-        channels: topic -> (msgtype, t_ns, values). ``t_ns`` (N,) int64 header stamps, also used
-            as log times; ``values`` (N,) (x only) or (N, 3) (x, y, z) in SI units, written to
+        channels: topic -> (msgtype, t_ns, values[, log_ns]). ``t_ns`` (N,) int64 header
+            stamps; ``log_ns`` (N,) non-decreasing log (receive) times, default the running
+            maximum of ``t_ns`` (so stamps that go backwards stay in their order when read);
+            ``values`` (N,) (x only) or (N, 3) (x, y, z) in SI units, written to
             ``accel.linear`` (AccelStamped), ``linear_acceleration`` (Imu), ``vector``
-            (Vector3Stamped) or ``force`` (WrenchStamped).
+            (Vector3Stamped) or ``wrench.force`` (WrenchStamped).
         metadata: stored as rosbag2 ``custom_data`` in ``metadata.yaml`` (non-string values
             JSON-encoded); :func:`read_metadata` / ``seat-twin bag info`` show it.
         frame_id: header frame_id of every message.
@@ -610,7 +615,8 @@ def write_bag(path: str | Path,
     if p.exists():
         raise BagError(f'bag {str(p)!r} exists already; expected a new path (not overwriting)')
     prepared = []
-    for topic, (msgtype, t_ns, values) in channels.items():
+    for topic, spec in channels.items():
+        msgtype, t_ns, values = spec[:3]
         mt = normalize_msgtype(msgtype)
         if mt not in _LAYOUTS:
             raise BagError(f'write_bag: topic {topic!r} type {msgtype!r} not supported; '
@@ -620,7 +626,12 @@ def write_bag(path: str | Path,
         if buf.shape[0] != t.shape[0]:
             raise SignalError(f'write_bag: topic {topic!r}: {t.shape[0]} stamps, '
                               f'{buf.shape[0]} values')
-        prepared.append((topic, mt, t, buf))
+        log = np.maximum.accumulate(t) if len(spec) < 4 or spec[3] is None else \
+            np.asarray(spec[3], dtype=np.int64)
+        if log.shape != t.shape or np.any(np.diff(log) < 0):
+            raise SignalError(f'write_bag: topic {topic!r}: log times must be ({t.size},) and '
+                              'non-decreasing')
+        prepared.append((topic, mt, log, buf))
     store = _typestore()
     writer = Writer(p, version=9, storage_plugin=StoragePlugin.MCAP)
     if compress:
