@@ -50,6 +50,7 @@ def register(subparsers) -> None:
 def base_from_args(args):
     """TwinParams of ``--preset``, ``--posture`` and ``-p`` (ParameterError names bad ones)."""
     from seat_twin.errors import ParameterError
+    from seat_twin.identify.fit import ALIASES
     from seat_twin.model.params import coerce, human_preset
 
     flat = {'posture.backrest': args.posture}
@@ -57,7 +58,6 @@ def base_from_args(args):
         name, sep, value = item.partition('=')
         if not sep or not name.strip():
             raise ParameterError(f'-p {item!r}: expected NAME=VALUE, e.g. -p body.k1=12000')
-        from seat_twin.identify.fit import ALIASES
         name = ALIASES.get(name.strip().lower(), name.strip())
         flat[name] = coerce(name, value.strip(), source='-p')
     return human_preset(args.preset).replace(**flat)
@@ -67,6 +67,7 @@ def run(args) -> int:
     from seat_twin.cli._common import print_json
     from seat_twin.cli.apparent_mass import estimate_from_args
     from seat_twin.identify.fit import fit_estimate
+    from seat_twin.model.params import PARAMETERS
 
     base = base_from_args(args)
     est = estimate_from_args(args)
@@ -90,7 +91,6 @@ def run(args) -> int:
     print('  parameter                     value      std.err.  rel.    start')
     for n, v, s, ls, i in zip(res.names, res.values, res.standard_errors,
                               res.log_standard_errors, res.initial):
-        from seat_twin.model.params import PARAMETERS
         unit = PARAMETERS[n].unit
         print(f'  {n:26s} {v:11.5g} {s:11.3g}  {ls:6.2%}  {i:9.5g} {unit}')
     print(f'  residual rms {res.residual_rms_kg:.3g} kg, chi2/dof {res.chi2_reduced:.3g}, '

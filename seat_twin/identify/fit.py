@@ -341,6 +341,8 @@ def fit_apparent_mass(freq_hz, measured, variance, base: TwinParams,
     if at_bound:
         msg += f'; at a bound: {at_bound}'
         log.warning('fit ended at a bound for %s', at_bound)
+    rho_src = ('from the residuals, bounded by the window' if isinstance(bin_correlation, str)
+               else 'given')
     return FitResult(
         names=names, values=values, initial=theta0,
         standard_errors=values * se_log, standard_errors_independent=values * se_log_ind,
@@ -354,7 +356,7 @@ def fit_apparent_mass(freq_hz, measured, variance, base: TwinParams,
             'per-bin variances right up to one common factor (estimated from the residuals)',
             'standard_errors: Welch bin errors correlated as rho = '
             f'{[round(float(v), 4) for v in rho]} for bins 0, 1, 2.. apart '
-            f'({"from the residuals, bounded by the window" if isinstance(bin_correlation, str) else "given"}), '
+            f'({rho_src}), '
             'same for real and imaginary parts, no real/imaginary cross-correlation',
             'standard_errors_independent: frequency bins independent',
         ])

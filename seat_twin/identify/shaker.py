@@ -29,10 +29,11 @@ stops do not act on a locked slide; the body connector is linear with ``body.sof
 Sensor noise: independent white Gaussian noise on each channel, up to fs/2, with rms
 ``signal rms × 10^(−snr_db/20)`` (default SNR 30 dB: accelerometer 0.038 m/s² rms on
 1.2 m/s²; force sensor 2.1 N rms on 67 N backrest off, 3.5 N on 111 N lumbar contact, 0.57 N
-on 18 N seat alone — somewhat noisier than a good seat-pad accelerometer and force plate). Inside the 0.5–8 Hz band the noise power is the fraction
-7.5/(fs/2) of it, so the in-band SNR is 10·log10((fs/2)/7.5 Hz) higher (41.3 dB at 200 Hz).
-Because the apparent mass falls above the resonance, the force SNR per bin falls with frequency
-and the coherence is lowest near 8 Hz.
+on 18 N seat alone — somewhat noisier than a good seat-pad accelerometer and force plate).
+Inside the 0.5–8 Hz band the noise power is the fraction 7.5/(fs/2) of it, so the in-band SNR
+is 10·log10((fs/2)/7.5 Hz) higher (41.3 dB at 200 Hz). Because the apparent mass falls above
+the resonance, the force SNR per bin falls with frequency and the coherence is lowest near
+8 Hz (0.995 on the bundled bags).
 """
 from __future__ import annotations
 

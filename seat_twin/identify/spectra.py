@@ -12,9 +12,10 @@ H1 = Ŝ_aF / Ŝ_aa (cross-spectrum acceleration→force over the acceleration au
 ``scipy.signal.csd`` / ``welch``), unbiased by noise on the force channel (noise on the
 acceleration biases it low by Ŝ_aa/(Ŝ_aa + Ŝ_nn)). Welch settings, fixed and reported:
 
-- segment length ``nperseg = round(fs / resolution_hz)`` (default resolution 0.1 Hz, i.e. 10 s
-  segments), periodic Hann window, 50 % overlap, constant (mean) detrend per segment,
-  one-sided density scaling (which cancels in H1 and coherence);
+- segment length ``nperseg = round(fs / resolution_hz)`` (default resolution 0.05 Hz, i.e.
+  20 s segments: 14 averages from a 150 s record), periodic Hann window, 50 % overlap,
+  constant (mean) detrend per segment, one-sided density scaling (which cancels in H1 and
+  coherence); at least ``min_averages`` (8) segments are required;
 - ``n_segments`` averages; the *effective* number of independent averages is
   ``n_eff = K / (1 + 2 Σ_j (1 − j/K) c_j²)`` with c_j the window overlap correlation
   (Welch 1967; Hann at 50 %: c_1 = 1/6, n_eff ≈ 0.95 K).
@@ -24,10 +25,20 @@ E|Ĥ − H|² ≈ (1 − γ²) |H|² / (γ² (n_eff − 1)) (Bendat & Piersol, *
 residual-spectrum bias correction n → n − 1); it is returned per bin as ``variance`` [kg²]
 and drives the coherence weighting of the fit (:mod:`seat_twin.identify.fit`).
 
+Known biases (measured in ``test/test_identify_spectra.py``): noise on the acceleration
+biases H1 low by its in-band noise-to-signal ratio (30 dB broadband: 0.01 %); leakage of the
+response to excitation outside each segment is an extra random error that lowers the
+coherence (included in ``variance``); the first and last bins of a band that ends where the
+excitation ends see the Hann main lobe reach past the excitation edge, a bias of about
+H′(f)·Δf/3 (measured): 1.5 % at 0.5 Hz with the backrest off at 0.05 Hz resolution, 3 % at
+0.1 Hz (hence the 0.05 Hz default).
+
 Adjacent frequency bins are *not* independent: with a Hann window the DFT coefficients of
 neighbouring bins correlate by 2/3 (bins two apart: 1/6), so the errors of H1 (a product of two
-such coefficients) correlate by (2/3)² = 4/9 and 1/36. :func:`bin_error_correlation` returns
-these coefficients for the window in use; the fit uses them for its standard errors.
+such coefficients) correlate by (2/3)² = 4/9 and 1/36 when measurement noise dominates
+(leakage errors are nearly uncorrelated). :func:`bin_error_correlation` returns these
+coefficients for the window in use; the fit uses them as the upper bound of the correlation it
+estimates from its residuals.
 """
 from __future__ import annotations
 
