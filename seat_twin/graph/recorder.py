@@ -127,4 +127,46 @@ class BagRecorder:
         self.writer.close()
 
 
-__all__ = ['KNOWN_TYPES', 'DEFAULT_TOPICS', 'BagRecorder', 'msg_class']
+__all__ = ['KNOWN_TYPES', 'DEFAULT_TOPICS', 'BagRecorder', 'msg_class', 'read_messages',
+           'read_blocks', 'read_statuses']
+
+
+# ------------------------------------------------------------------------- reading back
+def read_messages(path: str | Path, topic: str) -> list[tuple[int, object]]:
+    """All messages of ``topic`` in a bag as ``(log_ns, message)`` (rosbags-deserialised)."""
+    from seat_twin.bags.io import open_reader
+
+    reader = open_reader(path)
+    try:
+        conns = [c for c in reader.connections if c.topic == topic]
+        if not conns:
+            have = sorted({c.topic for c in reader.connections})
+            raise BagError(f'bag {str(path)!r} has no topic {topic!r}; topics present: {have}')
+        return [(t, reader.deserialize(raw, c.msgtype))
+                for c, t, raw in reader.messages(connections=conns)]
+    finally:
+        reader.close()
+
+
+def read_blocks(path: str | Path, topic: str = '/twin/block'):
+    """The block topic of a recorded bag, all messages concatenated into one
+    :class:`seat_twin.nodes.blocks.Block` (in recording order)."""
+    import numpy as np
+
+    from seat_twin.nodes.blocks import Block, unpack
+
+    blocks = [unpack(m) for _t, m in read_messages(path, topic)]
+    if not blocks:
+        return Block(np.zeros(0, np.int64), {})
+    names = list(blocks[0].channels)
+    return Block(np.concatenate([b.stamp_ns for b in blocks]),
+                 {k: np.concatenate([b.channels[k] for b in blocks]) for k in names})
+
+
+def read_statuses(path: str | Path, topic: str = '/diagnostics') -> list[tuple[int, str, dict]]:
+    """Every DiagnosticStatus of a recorded diagnostics topic: ``(log_ns, name, values)``."""
+    out = []
+    for t, msg in read_messages(path, topic):
+        for st in msg.status:
+            out.append((t, st.name, {kv.key: kv.value for kv in st.values}))
+    return out
