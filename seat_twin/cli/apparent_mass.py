@@ -28,7 +28,8 @@ def add_measurement_options(p: argparse.ArgumentParser) -> None:
                    help='seat-frame force sensor, WrenchStamped (default /rig/seat_force)')
     p.add_argument('--accel-field', default='accel.linear.x',
                    help='acceleration field, m/s^2 (default accel.linear.x; Imu alias ok)')
-    p.add_argument('--force-field', default='force.x', help='force field, N (default force.x)')
+    p.add_argument('--force-field', default='wrench.force.x',
+                   help='force field, N (default wrench.force.x; alias force.x)')
     p.add_argument('--seat-bag', default=None,
                    help='bag of the seat-alone run, subtracted in real and imaginary parts')
     p.add_argument('--seat-accel-topic', default=None, help='(default: --accel-topic)')

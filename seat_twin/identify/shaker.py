@@ -5,8 +5,8 @@ with the fore-and-aft suspension *locked* (rigid seat). Two channels, sampled on
 
 - ``/rig/seat_accel`` (geometry_msgs/AccelStamped, accel.linear.x) — seat accelerometer between
   cushion and buttocks [m/s²]; on a locked seat it equals the frame (floor) acceleration;
-- ``/rig/seat_force`` (geometry_msgs/WrenchStamped, force.x) — force sensor on the seat frame
-  [N]: force on the seat mass above the sensor (M0 = ``seat.mass``) plus the force the seat
+- ``/rig/seat_force`` (geometry_msgs/WrenchStamped, wrench.force.x) — force sensor on the seat
+  frame [N]: force on the seat mass above the sensor (M0 = ``seat.mass``) plus the force the seat
   exerts on the body, ``F = M0 a + F_body``; the seat-alone run has ``F = M0 a``.
 
 Time response routes (both independent of :func:`seat_twin.model.linear.apparent_mass`, which

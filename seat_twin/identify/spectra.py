@@ -461,7 +461,8 @@ def align_channels(accel, force) -> tuple[np.ndarray, np.ndarray, float, int]:
 
 
 def apparent_mass_from_bag(path, accel_topic: str, force_topic: str, band_hz=LAB_BAND_HZ, *,
-                           accel_field: str = 'accel.linear.x', force_field: str = 'force.x',
+                           accel_field: str = 'accel.linear.x',
+                           force_field: str = 'wrench.force.x',
                            resolution_hz: float = DEFAULT_RESOLUTION_HZ,
                            seat_bag=None, seat_accel_topic: str | None = None,
                            seat_force_topic: str | None = None,
