@@ -134,3 +134,18 @@ def test_cli_errors_name_topic_and_option(capsys, tmp_path):
     rc = main(['apparent-mass', '--bag', str(bag)])
     assert rc == 2 and 'too short' in capsys.readouterr().err
     assert main(['apparent-mass', '--bag', str(bag), '--resolution', '0.2']) == 0
+
+
+def test_imu_acceleration_is_accepted(tmp_path):
+    """Accelerations may come as sensor_msgs/Imu (linear_acceleration.x, read through the
+    accel.linear.x alias)."""
+    from seat_twin.bags.io import IMU
+
+    r = shaker_record(human_preset('industrial_seat'), seed=4, duration_s=100.0)
+    t = r.t_ns()
+    bag = tmp_path / 'imu'
+    write_bag(bag, {'/rig/seat_imu': (IMU, t, r.accel),
+                    FORCE_TOPIC: (WRENCH_STAMPED, t, r.force)})
+    est = apparent_mass_from_bag(bag, '/rig/seat_imu', FORCE_TOPIC)
+    ref = apparent_mass(human_preset('industrial_seat'), est.freq_hz) + 15.0
+    assert np.sqrt(np.mean((np.abs(est.apparent_mass - ref) / est.std) ** 2)) < 1.3
