@@ -12,7 +12,7 @@ rosbag2_bagfile_information:
     description: '10 bucket-loading cycles at a heap: approach, bucket into the heap
       (main deceleration), secondary peaks, backing out, braking'
     frame_id: floor
-    fs_hz: '500.0'
+    fs_hz: '250.0'
     generator: seat_twin.bags.synth
     main_peak_design_m_s2: '[-6.03013280940518, -6.359942224848086, -5.886577177587544,
       -6.181938318603954, -5.669594769723252, -6.047515201550727, -6.374240978387476,
@@ -38,15 +38,15 @@ rosbag2_bagfile_information:
       vertical positive up, gravity removed
     z_channel: 'assumption, not from the paper: 3.2 Hz vertical jolt at each impact'
   duration:
-    nanoseconds: 209074000000
+    nanoseconds: 209072000000
   files:
   - duration:
-      nanoseconds: 209074000000
-    message_count: 104538
+      nanoseconds: 209072000000
+    message_count: 52269
     path: bucket_loading_10cycles.mcap
     starting_time:
       nanoseconds_since_epoch: 1136073600000000000
-  message_count: 104538
+  message_count: 52269
   relative_file_paths:
   - bucket_loading_10cycles.mcap
   ros_distro: rosbags
@@ -54,7 +54,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1136073600000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 104538
+  - message_count: 52269
     topic_metadata:
       name: /floor/accel
       offered_qos_profiles: []

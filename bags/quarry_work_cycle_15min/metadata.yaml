@@ -9,7 +9,7 @@ rosbag2_bagfile_information:
     description: '15-min gravel-pit work: 10 cycles (loading, carrying loaded up to
       the crusher, emptying, returning empty)'
     frame_id: floor
-    fs_hz: '250.0'
+    fs_hz: '200.0'
     generator: seat_twin.bags.synth
     interpretation: carrying (30 s) taken both ways so 20+30+10+30 s = the 90 s 
       cycle
@@ -76,15 +76,15 @@ rosbag2_bagfile_information:
     units: m/s^2; x fore-and-aft positive forward (deceleration negative), z 
       vertical positive up, gravity removed
   duration:
-    nanoseconds: 899996000000
+    nanoseconds: 899995000000
   files:
   - duration:
-      nanoseconds: 899996000000
-    message_count: 225000
+      nanoseconds: 899995000000
+    message_count: 180000
     path: quarry_work_cycle_15min.mcap
     starting_time:
       nanoseconds_since_epoch: 1136073600000000000
-  message_count: 225000
+  message_count: 180000
   relative_file_paths:
   - quarry_work_cycle_15min.mcap
   ros_distro: rosbags
@@ -92,7 +92,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 1136073600000000000
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 225000
+  - message_count: 180000
     topic_metadata:
       name: /floor/accel
       offered_qos_profiles: []

@@ -24,7 +24,7 @@ Bundled recordings (:data:`RECIPES`, built by :func:`make_bag` / ``seat-twin bag
     retains) is the default excitation. z: *assumption, not in the paper*: vertical floor
     acceleration with the same rms, peaked at 2.5 Hz.
 ``bucket_loading_10cycles``
-    Ten loading cycles at a heap, §2.3 / Fig. 6: forward approach, the bucket driving into the
+    Ten loading cycles at a heap, §2.3 / Fig. 6 (250 Hz; content below 12 Hz): forward approach, the bucket driving into the
     heap (deceleration peak of about 6 m/s^2, i.e. x = -6, lasting over 1 s), secondary peaks
     of lower magnitude (crowding, backing out, braking), forward, emptying. Kinematically
     consistent: the velocity change of each event is compensated by the driving accelerations
@@ -39,8 +39,8 @@ Bundled recordings (:data:`RECIPES`, built by :func:`make_bag` / ``seat-twin bag
     is taken both ways so that the phases fill the stated 1.5 min cycle). Energy below
     0.01 Hz comes from the route: the accelerometer reads g*sin(grade) on the ramp up to the
     crusher (climbed loaded, slowly) and down (empty, faster), and from the cycle-to-cycle
-    variation; energy at 1.5-2 Hz from the pitching while carrying (peak 1.7 Hz). 250 Hz, to
-    keep the bag small (ISO 2631-1 Wd/Wk band ends at 80 Hz < 125 Hz Nyquist).
+    variation; energy at 1.5-2 Hz from the pitching while carrying (peak 1.7 Hz). 200 Hz, to
+    keep the bag small (the ISO 2631-1 weightings are band-limited to 100 Hz = Nyquist).
 
 All bags: topic ``/floor/accel`` (geometry_msgs/AccelStamped), frame ``floor``, first stamp
 2006-01-01T00:00:00Z, values quantised to multiples of ``QUANTUM_M_S2`` = 2**-16 m/s^2
@@ -327,7 +327,7 @@ def _ride_noise(n: int, fs_hz: float, rms: float, f0: float, rng: np.random.Gene
                      rms, rng)
 
 
-def make_bucket_loading(seed: int, fs_hz: float = 500.0, cycles: int = 10) -> Recording:
+def make_bucket_loading(seed: int, fs_hz: float = 250.0, cycles: int = 10) -> Recording:
     """Ten bucket-loading cycles at a heap (§2.3, Fig. 6)."""
     rng = np.random.default_rng(seed)
     lengths = rng.uniform(19.0, 22.0, cycles)
@@ -379,7 +379,7 @@ def make_triangular_shock(seed: int, fs_hz: float = 500.0) -> Recording:
     return Recording(_stamps(n, fs_hz), x, np.zeros(n), fs_hz, meta)
 
 
-def make_quarry_cycle(seed: int, fs_hz: float = 250.0) -> Recording:
+def make_quarry_cycle(seed: int, fs_hz: float = 200.0) -> Recording:
     """15-minute gravel-pit work (§2.1): 10 cycles of loading / carrying / emptying /
     returning, proportions 20:30:10:30 s of a ~90 s cycle."""
     rng = np.random.default_rng(seed)
