@@ -182,7 +182,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     stroke = nominal.suspension_stroke
     levels = W.level_map(record, sim0, scales)
     where = {'channels': channels,
-             'bands': W.band_map(record.floor_x, record.channels, sim0, fs),
+             'bands': W.band_map(record.floor_x, record.channels, sim0, fs, scales),
              'segments': W.segment_map(record, sim0, scales, stroke),
              'levels': levels}
     ev = compute_evidence(record, sim0, scales, stroke, levels, subsystem)

@@ -90,10 +90,13 @@ def frf(x: np.ndarray, y: np.ndarray, fs_hz: float, nperseg: int | None = None):
     return f, h, coh, sxx, syy
 
 
-def band_map(floor_x: np.ndarray, meas: dict, sim: dict, fs_hz: float) -> list[dict]:
+def band_map(floor_x: np.ndarray, meas: dict, sim: dict, fs_hz: float,
+             scales: dict) -> list[dict]:
     """Gap per one-third-octave band and channel: FRF magnitude error [dB] and phase error
-    [deg] of H_meas/H_twin (input: floor x), measured coherence, and the residual/measured
-    power ratio. Bands above fs/5 or without energy are left out."""
+    [deg] of H_meas/H_twin (input: floor x; coherence-weighted mean over the band's bins),
+    measured coherence, the residual/measured power ratio in the band, and ``gap``: the band's
+    contribution to the record gap J (residual power in the band / s_c², mean over channels;
+    the bands together sum to about J). Bands above fs/5 are left out."""
     nper = _welch_len(floor_x.size, fs_hz)
     out = []
     per_ch = {}
@@ -119,18 +122,20 @@ def band_map(floor_x: np.ndarray, meas: dict, sim: dict, fs_hz: float) -> list[d
             if not np.any(good):
                 continue
             r = np.sum(w[good] * ratio[good]) / np.sum(w[good])
+            df = f[1] - f[0]
             power = float(np.sum(syy[sel]))
             resid = float(np.sum(srr[sel])) / power if power > 0 else math.nan
+            contrib = float(np.sum(srr[sel]) * df) / scales[c] ** 2
             entry['channels'][c] = {
                 'mag_error_db': 20 * math.log10(max(abs(r), 1e-12)),
                 'phase_error_deg': math.degrees(np.angle(r)),
                 'coherence': float(np.mean(coh[sel])),
                 'residual_ratio': resid,
+                'nmse_contribution': contrib,
             }
-            if math.isfinite(resid):
-                gaps.append(resid)
+            gaps.append(contrib)
         if entry['channels']:
-            entry['gap'] = float(np.mean(gaps)) if gaps else math.nan
+            entry['gap'] = float(np.sum(gaps)) / len(meas)
             out.append(entry)
     return out
 

@@ -1,0 +1,175 @@
+"""Readable summary and figures of a :class:`~seat_twin.gap.diagnose.Diagnosis`."""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def _fmt(x, spec='.4f'):
+    return 'n/a' if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, spec)
+
+
+def _params_text(params: dict) -> str:
+    out = []
+    for k, v in params.items():
+        out.append(f'{k}={v:.4g}' if isinstance(v, float) else f'{k}={v}')
+    return ', '.join(out)
+
+
+def summary(d) -> str:
+    """Multi-line text: verdict, where, ranking with evidence, how far."""
+    r = d.record
+    L = [f"gap diagnosis of {r['source']}: {r['duration_s']:.1f} s at {r['fs_hz']:.0f} Hz, "
+         f"channels {', '.join(r['channels'])}{' + floor z' if r['floor_z'] else ''}; "
+         f"training {r['train_s']:.1f} s (fitted at {r['fit_fs_hz']:.0f} Hz), held-out "
+         f"{r['heldout_s']:.1f} s"]
+    if d.verdict == 'effect':
+        top = d.ranking[0]
+        L.append(f"VERDICT: effect -> {d.culprit} ({_params_text(top['params'])}); held-out gap "
+                 f"{top['heldout_gap_before']:.4f} -> {top['heldout_gap_after']:.4f} "
+                 f"(reduction {top['reduction']:.0%}, confidence {top['confidence']:.2f})")
+    elif d.verdict == 'none':
+        L.append(f"VERDICT: none - the nominal twin explains the data within noise (held-out "
+                 f"gap {d.heldout_j0:.4f} <= {d.thresholds['j_none']:.4f}, no candidate reduces "
+                 f"it by {d.thresholds['g_min']:.0%})")
+    else:
+        L.append(f"VERDICT: unexplained - held-out gap {d.heldout_j0:.4f} but no library effect "
+                 f"reduces it by {d.thresholds['g_min']:.0%} with P >= {d.thresholds['p_min']}")
+    L.append('')
+    L.append('WHERE (whole record, nominal twin)')
+    for c, v in d.where['channels'].items():
+        if c.startswith('SEAT'):
+            continue
+        extra = ''
+        if 'human_replay_nmse' in v:
+            extra = f", human-side replay NMSE {v['human_replay_nmse']:.4f}"
+        warn = '  <- anti-correlated: sign convention?' if (v.get('correlation') or 0) < -0.5 else ''
+        L.append(f"  {c:17s} NMSE {v['nmse']:.4f}{extra}{warn}")
+    for key in ('SEAT1', 'SEAT2'):
+        if key in d.where['channels']:
+            s = d.where['channels'][key]
+            L.append(f"  {key:17s} held-out measured {s['heldout_measured']:.3f}, twin "
+                     f"{s['heldout_twin']:.3f} (error {s['heldout_error_before']:+.1%})")
+    if d.subsystem:
+        s = d.subsystem
+        L.append(f"  sub-system: human-side replay NMSE {s['human_replay_nmse']:.4f} vs full "
+                 f"model {s['full_model_nmse']:.4f} on the human channels -> {s['located']}")
+    bands = sorted(d.where['bands'], key=lambda b: -(b.get('gap') or 0))[:3]
+    if bands:
+        L.append('  worst bands: ' + '; '.join(
+            f"{b['f_hz']:g} Hz (gap {b['gap']:.4f})" for b in bands))
+    seg = [s for s in d.where['segments'] if s['time_share'] > 0]
+    L.append('  segments: ' + '; '.join(
+        f"{s['kind']} {s['time_share']:.0%} of time, {s['gap_share']:.0%} of gap" for s in seg))
+    L.append('  levels: ' + '; '.join(
+        f"{x['level']} ({x['rms_lo']:.2f}-{x['rms_hi']:.2f} m/s2) rel. NMSE {x['relative_nmse']:.3f}"
+        for x in d.where['levels']))
+    L.append('')
+    L.append('WHICH (held-out gap after fitting on the training part)')
+    L.append(f"  {'effect':18s} {'after':>8s} {'reduct.':>8s} {'P(<J0)':>7s} {'P_best':>7s}  params")
+    for r in d.ranking:
+        L.append(f"  {r['effect']:18s} {r['heldout_gap_after']:8.4f} {r['reduction']:8.1%} "
+                 f"{r['p_improves']:7.3f} {r['confidence']:7.3f}  {_params_text(r['params'])}")
+    L.append('')
+    L.append('EVIDENCE (signatures in the nominal residual)')
+    for r in d.ranking[:3]:
+        L.append(f"  {r['effect']}: {r['evidence']}")
+    L.append('')
+    L.append('HOW FAR (held-out NMSE per channel: nominal -> top 3)')
+    top = [r['effect'] for r in d.ranking[:3]]
+    L.append(f"  {'channel':17s} {'nominal':>9s} " + ' '.join(f'{e[:14]:>14s}' for e in top))
+    for c, v in d.where['channels'].items():
+        if c.startswith('SEAT'):
+            L.append(f"  {c + ' error':17s} {v['heldout_error_before']:+9.1%} " + ' '.join(
+                f"{v['heldout_error_after'][e]:+14.1%}" for e in top))
+        else:
+            L.append(f"  {c:17s} {v['heldout_nmse_before']:9.4f} " + ' '.join(
+                f"{v['heldout_nmse_after'][e]:14.4f}" for e in top))
+    t = d.timing_s
+    L.append(f"(time {t['total']:.1f} s: where {t['where']:.1f}, fit {t['fit']:.1f} "
+             f"[{t['fit_simulations']} simulations], score {t['score']:.1f})")
+    return '\n'.join(L)
+
+
+def write_report(d, record, out_dir: str | Path) -> list[Path]:
+    """Figures (PNG, matplotlib Agg) and ``diagnosis.json`` / ``summary.txt`` in ``out_dir``:
+    ``gap_bands.png`` (residual ratio, FRF magnitude/phase error per band and channel),
+    ``gap_segments.png`` (gap share vs time share per segment and per level),
+    ``timeseries.png`` (held-out measured vs nominal vs culprit/top candidate per channel)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+
+    from seat_twin.cli._common import _jsonable
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    files = []
+    (out / 'diagnosis.json').write_text(json.dumps(_jsonable(d.full_json()), indent=1) + '\n')
+    (out / 'summary.txt').write_text(summary(d) + '\n')
+    files += [out / 'diagnosis.json', out / 'summary.txt']
+
+    bands = d.where['bands']
+    chans = list(record.channels)
+    fig, ax = plt.subplots(3, 1, figsize=(9, 9), sharex=True)
+    for c in chans:
+        f = [b['f_hz'] for b in bands if c in b['channels']]
+        ch = [b['channels'][c] for b in bands if c in b['channels']]
+        ax[0].semilogx(f, [x['nmse_contribution'] for x in ch], 'o-', label=c)
+        ax[1].semilogx(f, [x['mag_error_db'] for x in ch], 'o-', label=c)
+        ax[2].semilogx(f, [x['phase_error_deg'] for x in ch], 'o-', label=c)
+    ax[0].set_ylabel('band share of NMSE')
+    ax[0].set_yscale('log')
+    ax[1].set_ylabel('|H_meas/H_twin| [dB]')
+    ax[2].set_ylabel('phase error [deg]')
+    ax[2].set_xlabel('one-third-octave band centre [Hz]')
+    ax[0].legend(fontsize=7)
+    ax[0].set_title('Gap per band (nominal twin, input: floor x)')
+    for a in ax:
+        a.grid(True, which='both', alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / 'gap_bands.png', dpi=110)
+    plt.close(fig)
+    files.append(out / 'gap_bands.png')
+
+    fig, ax = plt.subplots(1, 2, figsize=(10, 4))
+    seg = d.where['segments']
+    x = np.arange(len(seg))
+    ax[0].bar(x - 0.2, [s['time_share'] for s in seg], 0.4, label='time share')
+    ax[0].bar(x + 0.2, [s['gap_share'] for s in seg], 0.4, label='gap share')
+    ax[0].set_xticks(x, [s['kind'] for s in seg])
+    ax[0].legend()
+    ax[0].set_title('Gap per time segment')
+    lv = d.where['levels']
+    ax[1].bar([v['level'] for v in lv], [v['relative_nmse'] for v in lv])
+    ax[1].set_title('Relative gap per excitation level (2 s rms terciles)')
+    fig.tight_layout()
+    fig.savefig(out / 'gap_segments.png', dpi=110)
+    plt.close(fig)
+    files.append(out / 'gap_segments.png')
+
+    fs = record.fs_hz
+    best = d.culprit or (d.ranking[0]['effect'] if d.ranking else None)
+    hold = slice(d.split, record.n)
+    t = np.arange(record.n)[hold] / fs
+    span = slice(0, min(t.size, int(20 * fs)))   # the first 20 s of the held-out part
+    fig, ax = plt.subplots(len(chans), 1, figsize=(10, 2.2 * len(chans)), sharex=True,
+                           squeeze=False)
+    for a, c in zip(ax[:, 0], chans):
+        a.plot(t[span], record.channels[c][hold][span], 'k', lw=1.0, label='measured')
+        a.plot(t[span], d.predictions['nominal'][c][hold][span], 'tab:red', lw=0.8,
+               label='nominal twin')
+        if best in d.predictions:
+            a.plot(t[span], d.predictions[best][c][hold][span], 'tab:blue', lw=0.8, ls='--',
+                   label=f'augmented: {best}')
+        a.set_ylabel(c, fontsize=8)
+    ax[0, 0].legend(fontsize=7, loc='upper right')
+    ax[-1, 0].set_xlabel('time [s] (held-out part)')
+    fig.tight_layout()
+    fig.savefig(out / 'timeseries.png', dpi=110)
+    plt.close(fig)
+    files.append(out / 'timeseries.png')
+    return files
