@@ -268,6 +268,7 @@ class GraphLauncher:
             exc_r = {}
             if o.rig:
                 exc_p['block_size'] = '0'
+                exc_p['wait_for_subscribers'] = '2'   # the twin and the seat node's rig source
                 exc_r['excitation'] = '/rig/floor_accel'
             cmds['excitation'] = node_command('excitation', files, exc_p, exc_r,
                                               o.node_args.get('excitation'))

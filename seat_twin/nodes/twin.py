@@ -356,7 +356,7 @@ class TwinNode(Node):
         g = self.guard.counters
         anomalies = g.nonfinite + g.gaps + g.backwards + g.restarts + self.bad_blocks
         level = 0 if not anomalies else 1
-        vals = {'samples_in': self.count.samples_in, 'samples_integrated':
+        vals = {'samples_in': self.count.samples_in, 'samples_since_reset':
                 self.stepper.n_samples if self.stepper is not None else 0,
                 **g.as_dict(), **self.count.as_dict(), 'ignored_msgs': self.ignored_msgs,
                 'bad_blocks': self.bad_blocks, 'transport': self._active or 'none',
