@@ -46,8 +46,10 @@ Parameters (``*`` = may change while running)
 ``wait_for_subscribers`` start only when this many subscriptions match ``excitation`` (or
                          ``excitation/block``), at most ``wait_timeout_s`` (default 10 s).
 ``realtime``             true: paced in (scaled) real time, every tick publishes the samples
-                         that are due; false: as fast as subscribers acknowledge, in bursts of
-                         ``asap_burst`` samples (``wait_for_all_acked`` between bursts).
+                         that are due; false: as fast as subscribers keep up: bursts of
+                         ``asap_burst`` (200) samples, and after every ``asap_window`` (2000)
+                         samples a ``wait_for_all_acked`` (reliable delivery to every matched
+                         reader; readers need a history of at least ``asap_window``).
 ``stamp_mode``           ``bag`` (default: original header stamps; generator: node clock at
                          start + k/fs) or ``now`` (node clock at each sample's due time).
 ``publish_samples``      per-sample ``excitation`` messages (default true).
@@ -58,6 +60,10 @@ Parameters (``*`` = may change while running)
                          x 500 Hz = 5000 msg/s, above what one Python subscriber takes).
 ``frame_id``             header frame ('' = the bag's, ``floor`` for generators).
 ``exit_on_done``         shut the node down after the end of data (default false).
+``rt_priority``          SCHED_FIFO priority (1-99) for the publishing thread, 0 = off
+                         (default); the executor thread gets one less. On a loaded machine
+                         this keeps the publish lateness sub-millisecond; needs CAP_SYS_NICE,
+                         else a warning and normal scheduling.
 Generator: ``gen_kind`` (``sine`` | ``sweep`` | ``random`` | ``shock``), ``gen_amplitude`` *
 (m/s^2: peak for sine/sweep, rms for random, peak deceleration magnitude for shock, which is
 published negative), ``gen_freq_hz`` * (sine), ``gen_f0_hz``, ``gen_f1_hz`` (sweep ends /
@@ -105,8 +111,8 @@ def _default_bag() -> str:
 class ExcitationNode(Node):
     """See the module docstring. Call :meth:`start` after construction."""
 
-    def __init__(self, **kwargs) -> None:
-        super().__init__(NODE_NAME, **kwargs)
+    def __init__(self, node_name: str = NODE_NAME, **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
         ro = dict(read_only=True)
 
         def d(name, default, descriptor=None):
@@ -142,6 +148,8 @@ class ExcitationNode(Node):
         d('realtime', True, ParameterDescriptor(**ro))
         d('asap_burst', 200, ParameterDescriptor(
             integer_range=[IntegerRange(from_value=1, to_value=100000)], **ro))
+        d('asap_window', 2000, ParameterDescriptor(
+            integer_range=[IntegerRange(from_value=1, to_value=1000000)], **ro))
         d('stamp_mode', 'bag', ParameterDescriptor(description='bag | now', **ro))
         d('publish_samples', True, ParameterDescriptor(**ro))
         d('block_size', 0, ParameterDescriptor(
@@ -153,6 +161,9 @@ class ExcitationNode(Node):
             integer_range=[IntegerRange(from_value=0, to_value=1000000)], **ro))
         d('frame_id', '', ParameterDescriptor(**ro))
         d('exit_on_done', False, ParameterDescriptor(**ro))
+        d('rt_priority', 0, ParameterDescriptor(
+            description='SCHED_FIFO priority of the publishing thread, 0 = normal scheduling',
+            integer_range=[IntegerRange(from_value=0, to_value=99)], **ro))
         d('gen_kind', 'sine', ParameterDescriptor(description='sine | sweep | random | shock',
                                                   **ro))
         d('gen_amplitude', 1.0, ParameterDescriptor(
@@ -367,8 +378,21 @@ class ExcitationNode(Node):
         self.stop()
         return super().destroy_node()
 
+    def _set_rt_priority(self) -> None:
+        prio = int(self._p('rt_priority'))
+        if prio <= 0:
+            return
+        try:
+            import os
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio))
+            self.get_logger().info(f'publishing thread: SCHED_FIFO priority {prio}')
+        except (AttributeError, OSError) as exc:
+            self.get_logger().warning(f'rt_priority {prio}: cannot set SCHED_FIFO ({exc}); '
+                                      'running with normal scheduling (needs CAP_SYS_NICE)')
+
     def _run_guarded(self) -> None:
         try:
+            self._set_rt_priority()
             self._run()
         except Exception as exc:  # noqa: BLE001 - reported, node exits with status 2
             self.error = exc
@@ -400,6 +424,8 @@ class ExcitationNode(Node):
         self.done_pub.publish(self._Bool(data=False))
         realtime = bool(self._p('realtime'))
         burst = int(self._p('asap_burst'))
+        window = max(burst, int(self._p('asap_window')))
+        unacked = 0
         clock_period_ns = int(1e9 / float(self._p('clock_hz')))
         self._ros_anchor = (self.get_clock().now().nanoseconds, time.monotonic_ns())
         with self._lock:
@@ -435,8 +461,17 @@ class ExcitationNode(Node):
                 self._finish()
                 return
             if not realtime and not paused:
-                if self.pub is not None and self.pub.get_subscription_count():
-                    self.pub.wait_for_all_acked(Duration(seconds=1.0))
+                # flow control: at most `asap_window` samples unacknowledged (DDS acks arrive
+                # with the writer's heartbeats, so waiting after every burst would be slow)
+                unacked += int(idx.size)
+                if unacked >= window:
+                    for pub in (self.pub, self.block_pub):
+                        if pub is not None and pub.get_subscription_count():
+                            if not pub.wait_for_all_acked(Duration(seconds=5.0)):
+                                self.get_logger().warning(
+                                    f'{pub.topic_name}: subscribers did not acknowledge '
+                                    f'{unacked} samples within 5 s; continuing')
+                    unacked = 0
                 continue
             if paused:
                 self._stop.wait(0.02)
@@ -516,7 +551,9 @@ class ExcitationNode(Node):
         if self._p('exit_on_done'):
             for pub in (self.pub, self.block_pub, self.done_pub):
                 if pub is not None and pub.get_subscription_count():
-                    pub.wait_for_all_acked(Duration(seconds=2.0))
+                    if not pub.wait_for_all_acked(Duration(seconds=3.0)):
+                        self.get_logger().warning(f'{pub.topic_name}: not every subscriber '
+                                                  'acknowledged the last samples within 3 s')
             self.exit_requested.set()
 
 
@@ -539,6 +576,15 @@ def main(args=None) -> int:
     try:
         node = ExcitationNode()
         node.start()
+        prio = int(node.get_parameter('rt_priority').value)
+        if prio > 1:
+            # the executor thread too (one below the publisher), so it cannot be preempted
+            # while holding the GIL the publishing thread needs
+            try:
+                import os
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(prio - 1))
+            except (AttributeError, OSError):
+                pass
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while rclpy.ok() and not node.exit_requested.is_set():
