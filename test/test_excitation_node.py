@@ -9,7 +9,6 @@ import re
 import signal
 import subprocess
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -395,3 +394,34 @@ def test_subprocess_exits_2_on_a_missing_bag(tmp_path):
     rc = proc.wait(30.0)
     assert rc == 2
     assert str(tmp_path / 'nope') in proc.output and 'does not exist' in proc.output
+
+
+def test_loop_keeps_stamps_increasing_and_now_stamps_follow_the_clock(collector):
+    n0 = 50                                               # 0.1 s of the shock bag at 500 Hz
+    node = _inprocess(collector.ctx, bag_path=str(SHOCK_BAG), duration_s=0.1, loop=True,
+                      rate=5.0, wait_for_subscribers=1)
+    try:
+        collector.executor.add_node(node)
+        node.start()
+        assert collector.spin_until(lambda: len(collector.samples) >= 3 * n0 + 5, 10)
+        st = np.array([s[1] for s in collector.samples])
+        np.testing.assert_array_equal(np.diff(st), 2_000_000)     # seams keep the 2 ms step
+        x = np.array([s[2] for s in collector.samples])
+        np.testing.assert_array_equal(x[:n0], x[n0:2 * n0])
+    finally:
+        node.destroy_node()
+    collector.spin_until(lambda: False, 0.5)                  # drain what is still queued
+    collector.samples.clear()
+    node = _inprocess(collector.ctx, 'excitation_now', bag_path=str(SHOCK_BAG), duration_s=0.2,
+                      stamp_mode='now', wait_for_subscribers=1)
+    try:
+        collector.executor.add_node(node)
+        t_start = node.get_clock().now().nanoseconds
+        node.start()
+        collector.spin_until_done(10.0)
+        st = np.array([s[1] for s in collector.samples])
+        assert st.size == 100
+        np.testing.assert_allclose(np.diff(st), 2_000_000, atol=1)   # due times, not jitter
+        assert t_start <= st[0] < t_start + 5 * 10**9
+    finally:
+        node.destroy_node()

@@ -450,7 +450,7 @@ class ExcitationNode(Node):
                     stamps = self.source.first_stamp_ns + t_rel
                 else:
                     ros_now = self._ros_anchor[0] + (now - self._ros_anchor[1])
-                    stamps = (ros_now - (play_now - t_rel) / rate).astype(np.int64)
+                    stamps = ros_now - np.round((play_now - t_rel) / rate).astype(np.int64)
                 self._emit(stamps, x, z)
                 if realtime:
                     self.lateness_ns.append(now - due_wall)
