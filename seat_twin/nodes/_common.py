@@ -13,6 +13,7 @@
 """
 from __future__ import annotations
 
+import struct
 import sys
 import time
 from typing import Any, Callable, Mapping
@@ -59,6 +60,42 @@ def stamp_ns(header) -> int:
 def set_stamp(header, t_ns: int) -> None:
     header.stamp.sec = int(t_ns // 1_000_000_000)
     header.stamp.nanosec = int(t_ns % 1_000_000_000)
+
+
+class CdrStamped:
+    """Little-endian CDR of a message made of a ``std_msgs/Header`` and ``n_doubles`` float64
+    (AccelStamped: 6, Vector3Stamped: 3, WrenchStamped: 6), built with ``struct`` so a node can
+    ``Publisher.publish(bytes)`` without converting a Python message (same layout as
+    :func:`seat_twin.bags.io.serialize_fixed`)."""
+
+    _HEAD = b'\x00\x01\x00\x00'
+
+    def __init__(self, frame_id: str, n_doubles: int) -> None:
+        fb = frame_id.encode('utf-8') + b'\x00'
+        off = 4 + ((12 + len(fb) + 7) // 8) * 8
+        self._mid = struct.pack('<I', len(fb)) + fb + b'\x00' * (off - 16 - len(fb))
+        self._stamp = struct.Struct('<iI')
+        self._doubles = struct.Struct(f'<{n_doubles}d')
+
+    def stamp(self, t_ns: int) -> bytes:
+        """The stamp part of a message for ``t_ns`` (reuse it for several messages)."""
+        return self._HEAD + self._stamp.pack(t_ns // 1_000_000_000, t_ns % 1_000_000_000) + \
+            self._mid
+
+    def message(self, stamp: bytes, values) -> bytes:
+        return stamp + self._doubles.pack(*values)
+
+
+def decode_accel_stamped_x(raw: bytes) -> tuple[int, float]:
+    """(header stamp ns, accel.linear.x) of a serialised AccelStamped (CDR, either endianness)."""
+    if len(raw) < 20 or raw[0] != 0 or raw[1] not in (0, 1):
+        raise ValueError(f'not a CDR AccelStamped ({len(raw)} bytes)')
+    e = '<' if raw[1] == 1 else '>'
+    sec, nsec, strlen = struct.unpack_from(e + 'iII', raw, 4)
+    off = 4 + ((12 + strlen + 7) // 8) * 8
+    if len(raw) < off + 48:
+        raise ValueError(f'AccelStamped too short ({len(raw)} bytes, frame_id of {strlen})')
+    return sec * 1_000_000_000 + nsec, struct.unpack_from(e + 'd', raw, off)[0]
 
 
 class MessageCounter:

@@ -119,6 +119,10 @@ class ConstraintsNode(Node):
         self.create_service(Trigger, 'constraints/reset', self._on_reset)
         steady = C.steady_clock()
         self.create_timer(period, self._update, clock=steady)
+        # import scipy / the design code now, not on the first data (start-up cost)
+        ExcitationEstimator(500.0, 4.0, 1.0, min_s=0.5).push(np.zeros(2000))
+        ExcitationEstimator(500.0, 4.0, 1.0, min_s=0.5).estimate()
+        self.evaluate()
         self.create_timer(0.5, self._query_twin, clock=steady)
 
     # ------------------------------------------------------------------ twin parameters

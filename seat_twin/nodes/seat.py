@@ -240,6 +240,8 @@ class SeatNode(Node):
             self.get_logger().info(f'source {name!r}: {transport} transport, {where}')
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)
         self.create_service(Trigger, 'seat/reset', self._on_reset)
+        # import scipy and design the filters now, not on the first data (start-up cost)
+        SourceEvaluator(500.0, with_back=True).update(np.zeros(4), np.zeros(4), np.zeros(4))
         steady = C.steady_clock()
         self.create_timer(self.publish_period_s, self._publish_values, clock=steady)
         self.create_timer(diag_period, self._publish_diagnostics, clock=steady)

@@ -131,7 +131,7 @@ class TwinNode(Node):
         self.ignored_msgs = 0
         self.bad_blocks = 0
         self._active: str | None = None if self.input_mode == 'auto' else self.input_mode
-        self._pending: list[tuple[np.ndarray, dict]] = []
+        self._pending: list[tuple] = []   # (segment, StepOutput, param_version)
         self._pending_n = 0
         self._last_input_wall = 0.0
         self._last_flush_wall = 0.0
@@ -144,19 +144,21 @@ class TwinNode(Node):
         from std_srvs.srv import Trigger
         from diagnostic_msgs.msg import DiagnosticArray
 
-        self._msgs = {
-            'seat_accel': AccelStamped(), 'lower_body_accel': AccelStamped(),
-            'upper_body_accel': AccelStamped(), 'suspension_travel': Vector3Stamped(),
-            'seat_force': WrenchStamped(), 'backrest_force': WrenchStamped()}
-        for m in self._msgs.values():
-            m.header.frame_id = self.frame_id
-        self._pubs = {k: self.create_publisher(type(m), f'twin/{k}', C.DATA_QOS)
-                      for k, m in self._msgs.items()}
+        # per-sample outputs are serialised here (little-endian CDR, Header + doubles) and
+        # published as bytes: no per-message Python -> C conversion (message budget)
+        self._cdr = {'accel': C.CdrStamped(self.frame_id, 6), 'vector': C.CdrStamped(self.frame_id, 3),
+                     'wrench': C.CdrStamped(self.frame_id, 6)}
+        types = {'seat_accel': AccelStamped, 'lower_body_accel': AccelStamped,
+                 'upper_body_accel': AccelStamped, 'suspension_travel': Vector3Stamped,
+                 'seat_force': WrenchStamped, 'backrest_force': WrenchStamped}
+        self._pubs = {k: self.create_publisher(t, f'twin/{k}', C.DATA_QOS)
+                      for k, t in types.items()}
         self.block_pub = self.create_publisher(Float64MultiArray, 'twin/block',
                                                 C.TWIN_BLOCK_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)
         if self.input_mode in ('auto', 'sample'):
-            self.create_subscription(AccelStamped, 'excitation', self._on_sample, C.DATA_QOS)
+            self.create_subscription(AccelStamped, 'excitation', self._on_sample_raw, C.DATA_QOS,
+                                     raw=True)
         if self.input_mode in ('auto', 'block'):
             self.create_subscription(Float64MultiArray, 'excitation/block', self._on_block,
                                      C.BLOCK_QOS)
@@ -218,12 +220,19 @@ class TwinNode(Node):
             return False
         return True
 
-    def _on_sample(self, msg) -> None:
+    def _on_sample_raw(self, raw: bytes) -> None:
+        """One AccelStamped, decoded from its CDR bytes (stamp and accel.linear.x only)."""
         self.count.msgs_in += 1
         if not self._choose('sample'):
             return
-        self._integrate(np.array([C.stamp_ns(msg.header)], dtype=np.int64),
-                        np.array([msg.accel.linear.x], dtype=np.float64), per_block=False)
+        try:
+            t_ns, x = C.decode_accel_stamped_x(raw)
+        except ValueError as exc:
+            self.bad_blocks += 1
+            self.get_logger().error(f'excitation: {exc}', throttle_duration_sec=5.0)
+            return
+        self._integrate(np.array([t_ns], dtype=np.int64), np.array([x], dtype=np.float64),
+                        per_block=False)
 
     def _on_block(self, msg) -> None:
         self.count.msgs_in += 1
@@ -284,54 +293,52 @@ class TwinNode(Node):
 
     # ------------------------------------------------------------------ output
     def _publish_samples(self, t_ns: np.ndarray, out) -> None:
-        m = self._msgs
         pubs = self._pubs
-        cols = (out.seat_accel.tolist(), out.lower_body_accel.tolist(),
-                out.upper_body_accel.tolist(), out.travel.tolist(), out.travel_velocity.tolist(),
-                out.seat_pan_force.tolist(), out.backrest_force.tolist())
-        for k, t in enumerate(t_ns.tolist()):
-            sec, nsec = divmod(t, 1_000_000_000)
-            for msg in m.values():
-                msg.header.stamp.sec = sec
-                msg.header.stamp.nanosec = nsec
-            m['seat_accel'].accel.linear.x = cols[0][k]
-            m['lower_body_accel'].accel.linear.x = cols[1][k]
-            m['upper_body_accel'].accel.linear.x = cols[2][k]
-            m['suspension_travel'].vector.x = cols[3][k]
-            m['suspension_travel'].vector.y = cols[4][k]
-            m['seat_force'].wrench.force.x = cols[5][k]
-            m['backrest_force'].wrench.force.x = cols[6][k]
-            for name, pub in pubs.items():
-                pub.publish(m[name])
+        acc, vec, wr = self._cdr['accel'], self._cdr['vector'], self._cdr['wrench']
+        cols = zip(t_ns.tolist(), out.seat_accel.tolist(), out.lower_body_accel.tolist(),
+                   out.upper_body_accel.tolist(), out.travel.tolist(),
+                   out.travel_velocity.tolist(), out.seat_pan_force.tolist(),
+                   out.backrest_force.tolist())
+        p_seat, p_low, p_up = pubs['seat_accel'], pubs['lower_body_accel'], pubs['upper_body_accel']
+        p_tr, p_sf, p_bf = pubs['suspension_travel'], pubs['seat_force'], pubs['backrest_force']
+        for t, a_s, a_l, a_u, z, v, f_s, f_b in cols:
+            stamp = acc.stamp(t)
+            p_seat.publish(acc.message(stamp, (a_s, 0.0, 0.0, 0.0, 0.0, 0.0)))
+            p_low.publish(acc.message(stamp, (a_l, 0.0, 0.0, 0.0, 0.0, 0.0)))
+            p_up.publish(acc.message(stamp, (a_u, 0.0, 0.0, 0.0, 0.0, 0.0)))
+            p_tr.publish(vec.message(stamp, (z, v, 0.0)))
+            p_sf.publish(wr.message(stamp, (f_s, 0.0, 0.0, 0.0, 0.0, 0.0)))
+            p_bf.publish(wr.message(stamp, (f_b, 0.0, 0.0, 0.0, 0.0, 0.0)))
         self.count.msgs_out += 6 * t_ns.size
 
     def _queue(self, seg, out) -> None:
-        n = len(seg)
-        ch = {
-            'floor_accel': seg.values, 'seat_accel': out.seat_accel,
-            'lower_body_accel': out.lower_body_accel, 'upper_body_accel': out.upper_body_accel,
-            'travel': out.travel, 'travel_velocity': out.travel_velocity,
-            'seat_force': out.seat_pan_force, 'backrest_force': out.backrest_force,
-            'spring_force': out.spring_force, 'damper_force': out.damper_force,
-            'friction_force': out.friction_force, 'end_stop_force': out.end_stop_force,
-            'end_stop_contact': np.asarray(out.end_stop_contact, dtype=np.float64),
-            'stuck': np.asarray(out.stuck, dtype=np.float64),
-            'held': seg.held.astype(np.float64),
-            'param_version': np.full(n, float(self.param_version)),
-        }
-        self._pending.append((seg.stamp_ns, ch))
-        self._pending_n += n
+        self._pending.append((seg, out, self.param_version))
+        self._pending_n += len(seg)
 
     def _flush_block(self) -> None:
         import time
 
         if not self._pending_n:
             return
-        stamps = np.concatenate([s for s, _ in self._pending])
-        chans = {k: np.concatenate([np.asarray(c[k], dtype=np.float64) for _, c in self._pending])
-                 for k in BLOCK_CHANNELS}
-        self._pending = []
-        self._pending_n = 0
+        parts, self._pending, self._pending_n = self._pending, [], 0
+        segs = [p[0] for p in parts]
+        outs = [p[1] for p in parts]
+        cat = lambda f: np.concatenate([np.asarray(getattr(o, f), dtype=np.float64)  # noqa: E731
+                                        for o in outs])
+        chans = {
+            'floor_accel': np.concatenate([sg.values for sg in segs]),
+            'seat_accel': cat('seat_accel'), 'lower_body_accel': cat('lower_body_accel'),
+            'upper_body_accel': cat('upper_body_accel'), 'travel': cat('travel'),
+            'travel_velocity': cat('travel_velocity'), 'seat_force': cat('seat_pan_force'),
+            'backrest_force': cat('backrest_force'), 'spring_force': cat('spring_force'),
+            'damper_force': cat('damper_force'), 'friction_force': cat('friction_force'),
+            'end_stop_force': cat('end_stop_force'), 'end_stop_contact': cat('end_stop_contact'),
+            'stuck': cat('stuck'),
+            'held': np.concatenate([sg.held for sg in segs]).astype(np.float64),
+            'param_version': np.concatenate([np.full(len(sg), float(v))
+                                             for sg, (_s, _o, v) in zip(segs, parts)]),
+        }
+        stamps = np.concatenate([sg.stamp_ns for sg in segs])
         self.block_pub.publish(pack(Block(stamp_ns=stamps, channels=chans)))
         self.count.msgs_out += 1
         self._last_flush_wall = time.monotonic()
