@@ -467,7 +467,7 @@ class ExcitationNode(Node):
                 if unacked >= window:
                     for pub in (self.pub, self.block_pub):
                         if pub is not None and pub.get_subscription_count():
-                            if not pub.wait_for_all_acked(Duration(seconds=5.0)):
+                            if not self._wait_acked(pub, 5.0):
                                 self.get_logger().warning(
                                     f'{pub.topic_name}: subscribers did not acknowledge '
                                     f'{unacked} samples within 5 s; continuing')
@@ -484,6 +484,14 @@ class ExcitationNode(Node):
                                - time.monotonic_ns())
             if sleep_ns > 0:
                 time.sleep(sleep_ns * 1e-9)
+
+    def _wait_acked(self, pub, timeout_s: float) -> bool:
+        """wait_for_all_acked in 0.25 s slices, giving up early when the node stops."""
+        deadline = time.monotonic() + timeout_s
+        while not self._stop.is_set() and time.monotonic() < deadline:
+            if pub.wait_for_all_acked(Duration(seconds=0.25)):
+                return True
+        return False
 
     def _publish_clock(self, play_ns: float) -> None:
         msg = self._Clock()
@@ -551,7 +559,7 @@ class ExcitationNode(Node):
         if self._p('exit_on_done'):
             for pub in (self.pub, self.block_pub, self.done_pub):
                 if pub is not None and pub.get_subscription_count():
-                    if not pub.wait_for_all_acked(Duration(seconds=3.0)):
+                    if not self._wait_acked(pub, 3.0):
                         self.get_logger().warning(f'{pub.topic_name}: not every subscriber '
                                                   'acknowledged the last samples within 3 s')
             self.exit_requested.set()
