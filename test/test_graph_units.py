@@ -197,3 +197,51 @@ def test_monitor_render():
                         'normalised_margin': '0.2'}})
     assert '1.2000' in text and 'above action 0.5' in text and 'end-stop hits 2' in text
     assert '(3) off suspension travel amplitude' in text
+
+
+def test_cdr_of_the_per_sample_outputs_decodes_as_ros_messages():
+    pytest.importorskip('rclpy')
+    from geometry_msgs.msg import AccelStamped, Vector3Stamped, WrenchStamped
+    from rclpy.serialization import deserialize_message, serialize_message
+
+    from seat_twin.nodes._common import CdrStamped, decode_accel_stamped_x
+
+    for fid in ('seat', '', 'floor_x', 'abcdefgh'):
+        c = CdrStamped(fid, 6)
+        m = deserialize_message(c.message(c.stamp(12 * 10**9 + 345), (1.5, 0, 0, 0, 0, -2.0)),
+                                AccelStamped)
+        assert (m.header.frame_id, m.header.stamp.sec, m.header.stamp.nanosec,
+                m.accel.linear.x, m.accel.angular.z) == (fid, 12, 345, 1.5, -2.0)
+        v = deserialize_message(CdrStamped(fid, 3).message(CdrStamped(fid, 3).stamp(5),
+                                                           (3.0, 4.0, 0.0)), Vector3Stamped)
+        assert (v.vector.x, v.vector.y, v.header.stamp.nanosec) == (3.0, 4.0, 5)
+        w = deserialize_message(c.message(c.stamp(0), (7.0, 0, 0, 0, 0, 1.0)), WrenchStamped)
+        assert (w.wrench.force.x, w.wrench.torque.z) == (7.0, 1.0)
+        ref = AccelStamped()
+        ref.header.frame_id = fid
+        ref.header.stamp.sec, ref.header.stamp.nanosec = 7, 9
+        ref.accel.linear.x = -0.25
+        assert decode_accel_stamped_x(serialize_message(ref)) == (7 * 10**9 + 9, -0.25)
+    with pytest.raises(ValueError):
+        decode_accel_stamped_x(b'\x00\x01\x00\x00')
+
+
+def test_twin_params_from_graph_style_file(tmp_path):
+    from seat_twin.graph.config import TWIN_NODE_SETTINGS, twin_params_from_file
+    from seat_twin.resources import config_path
+
+    p = twin_params_from_file(config_path('twin_proposed'))
+    assert p.suspension_stiffness == 3400.0
+    f = tmp_path / 'all.yaml'
+    f.write_text('twin:\n  ros__parameters:\n    input: block\n    block_size: 20\n'
+                 '    suspension:\n      stiffness: 5000.0\nseat:\n  ros__parameters:\n'
+                 "    sources: ['twin']\n")
+    assert twin_params_from_file(f).suspension_stiffness == 5000.0
+    assert twin_params_from_file(f, **{'suspension.stiffness': 1.0}).suspension_stiffness == 1.0
+    f.write_text('twin:\n  ros__parameters:\n    suspension:\n      stifness: 5000.0\n')
+    with pytest.raises(ParameterError, match='stifness'):
+        twin_params_from_file(f)
+    import re
+    src = (config_path('graph').parent.parent / 'seat_twin' / 'nodes' / 'twin.py').read_text()
+    declared = set(re.findall(r"\bp\('([a-z_]+)'", src))
+    assert declared == set(TWIN_NODE_SETTINGS) - {'use_sim_time'}

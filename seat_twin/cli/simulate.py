@@ -71,11 +71,12 @@ def parse_overrides(items: list[str]) -> dict:
 
 def load_params(params_file: str | None, overrides: list[str]):
     """TwinParams from an optional parameters file plus ``-p`` overrides."""
-    from seat_twin.model.params import TwinParams, params_from_file
+    from seat_twin.graph.config import twin_params_from_file
+    from seat_twin.model.params import TwinParams
 
     flat = parse_overrides(overrides)
     if params_file:
-        return params_from_file(params_file, 'twin', **flat)
+        return twin_params_from_file(params_file, **flat)
     return TwinParams.from_flat(flat, source='-p')
 
 

@@ -213,8 +213,8 @@ class GraphLauncher:
             if not p.is_file():
                 raise GraphError(f'{what} file {p} does not exist')
         if opts.params:  # fail before starting anything
-            from seat_twin.model.params import params_from_file
-            params_from_file(self.params_file, 'twin')
+            from seat_twin.graph.config import twin_params_from_file
+            twin_params_from_file(self.params_file)
         if opts.bag is None and not opts.rig:
             from seat_twin.bags.synth import DEFAULT_BAG
             self.bag = bags_dir() / DEFAULT_BAG
