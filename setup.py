@@ -24,6 +24,11 @@ setup(
         ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE]),
         ('share/' + PACKAGE, ['package.xml']),
         ('share/' + PACKAGE + '/config', sorted(glob('config/*.yaml'))),
+        ('share/' + PACKAGE + '/bags', ['bags/README.md']),
+    ] + [
+        # each bundled recording is a rosbag2 directory (metadata.yaml + .mcap)
+        ('share/' + PACKAGE + '/' + bag, sorted(glob(bag + '/*')))
+        for bag in sorted(glob('bags/*')) if Path(bag).is_dir()
     ],
     # Tables kept as data beside the code (read by path, so not zip-safe).
     package_data={'seat_twin': ['*/data/*.csv', '*/data/*.json', '*/data/*.yaml']},

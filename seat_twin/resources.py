@@ -45,5 +45,16 @@ def config_path(name: str) -> Path:
 
 
 def bags_dir() -> Path:
-    """Directory holding the bundled recordings (rosbag2 directories)."""
-    return _SOURCE_ROOT / 'bags'
+    """Directory holding the bundled recordings (rosbag2 directories): ``bags/`` of the source
+    tree, else ``share/seat_twin/bags`` of the install prefix or of ``AMENT_PREFIX_PATH``."""
+    local = _SOURCE_ROOT / 'bags'
+    if local.is_dir():
+        return local
+    candidates = [Path(sys.prefix)] + [Path(p) for p in
+                                       os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    for prefix in candidates:
+        cand = prefix / 'share' / 'seat_twin' / 'bags'
+        if cand.is_dir():
+            return cand
+    raise FileNotFoundError('seat_twin bags/ directory not found (looked beside the package, in '
+                            f'{sys.prefix}/share/seat_twin/bags and AMENT_PREFIX_PATH)')
