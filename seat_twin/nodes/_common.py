@@ -98,6 +98,24 @@ def decode_accel_stamped_x(raw: bytes) -> tuple[int, float]:
     return sec * 1_000_000_000 + nsec, struct.unpack_from(e + 'd', raw, off)[0]
 
 
+def take_queued(sub, limit: int) -> list:
+    """Messages already queued on ``sub`` (up to ``limit``), taken without going through the
+    executor: one callback then handles a burst, instead of paying rclpy's per-callback wait-set
+    cost for every per-sample message (the same ``handle.take_message`` call rclpy's executor
+    and ``wait_for_message`` make). Returns [] if this rclpy does not offer it."""
+    out = []
+    try:
+        with sub.handle:
+            while len(out) < limit:
+                info = sub.handle.take_message(sub.msg_type, sub.raw)
+                if info is None:
+                    break
+                out.append(info[0])
+    except Exception:  # noqa: BLE001 - destroyed handle or another rclpy: just no batching
+        pass
+    return out
+
+
 class MessageCounter:
     """Counts messages (and samples) in and out; rates over the last report interval."""
 

@@ -225,9 +225,11 @@ class SeatNode(Node):
                 src = _Source(name, 'back' in keys, fs, self.tau_s, exposure_h * 3600.0)
                 self._aligners[name] = _Aligner(keys, int(tol_s * 1e9))
                 for k in keys:
-                    self.create_subscription(
+                    holder = {}
+                    holder['sub'] = self.create_subscription(
                         AccelStamped, topics[k],
-                        lambda msg, s=src, key=k: self._on_sample(s, key, msg), C.DATA_QOS)
+                        lambda msg, s=src, key=k, h=holder: self._on_sample(s, key, msg, h['sub']),
+                        C.DATA_QOS)
                 where = ', '.join(f'{k}={topics[k]}' for k in keys)
             self.sources[name] = src
             for q in ('SEAT1', 'SEAT2', 'SEAT_vdv', 'A8', 'base/aw_wd', 'base/aw_wc',
@@ -266,16 +268,23 @@ class SeatNode(Node):
             src.last_error = f'{topic}: {exc}'
             self.get_logger().error(src.last_error, throttle_duration_sec=5.0)
 
-    def _on_sample(self, src: _Source, key: str, msg) -> None:
-        self.count.msgs_in += 1
-        src.msgs_in += 1
+    def _on_sample(self, src: _Source, key: str, msg, sub) -> None:
+        msgs = [msg] + C.take_queued(sub, 2000)   # the burst queued behind it, one callback
+        self.count.msgs_in += len(msgs)
+        src.msgs_in += len(msgs)
         al = self._aligners[src.name]
-        t, vals = al.push(key, C.stamp_ns(msg.header), msg.accel.linear.x)
+        out_t: list[int] = []
+        out_v: dict[str, list[float]] = {k: [] for k in al.keys}
+        for m in msgs:
+            t, vals = al.push(key, C.stamp_ns(m.header), m.accel.linear.x)
+            out_t += t
+            for k, v in vals.items():
+                out_v[k] += v
         src.unmatched = al.unmatched
-        if t:
+        if out_t:
             try:
-                src.feed(np.asarray(t, dtype=np.int64),
-                         {k: np.asarray(v, dtype=np.float64) for k, v in vals.items()})
+                src.feed(np.asarray(out_t, dtype=np.int64),
+                         {k: np.asarray(v, dtype=np.float64) for k, v in out_v.items()})
             except (ValueError, SeatTwinError) as exc:
                 src.bad_msgs += 1
                 src.last_error = f'{src.name}: {exc}'

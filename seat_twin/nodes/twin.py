@@ -157,8 +157,8 @@ class TwinNode(Node):
                                                 C.TWIN_BLOCK_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)
         if self.input_mode in ('auto', 'sample'):
-            self.create_subscription(AccelStamped, 'excitation', self._on_sample_raw, C.DATA_QOS,
-                                     raw=True)
+            self._sample_sub = self.create_subscription(
+                AccelStamped, 'excitation', self._on_sample_raw, C.DATA_QOS, raw=True)
         if self.input_mode in ('auto', 'block'):
             self.create_subscription(Float64MultiArray, 'excitation/block', self._on_block,
                                      C.BLOCK_QOS)
@@ -221,18 +221,26 @@ class TwinNode(Node):
         return True
 
     def _on_sample_raw(self, raw: bytes) -> None:
-        """One AccelStamped, decoded from its CDR bytes (stamp and accel.linear.x only)."""
-        self.count.msgs_in += 1
+        """AccelStamped samples, decoded from their CDR bytes (stamp and accel.linear.x); the
+        samples already queued behind this one are taken in the same callback (one stepper
+        call, one twin/block check for the burst)."""
+        raws = [raw] + C.take_queued(self._sample_sub, self.block_size * 4)
+        self.count.msgs_in += len(raws)
         if not self._choose('sample'):
+            self.ignored_msgs += len(raws) - 1
             return
-        try:
-            t_ns, x = C.decode_accel_stamped_x(raw)
-        except ValueError as exc:
-            self.bad_blocks += 1
-            self.get_logger().error(f'excitation: {exc}', throttle_duration_sec=5.0)
-            return
-        self._integrate(np.array([t_ns], dtype=np.int64), np.array([x], dtype=np.float64),
-                        per_block=False)
+        t = np.empty(len(raws), dtype=np.int64)
+        x = np.empty(len(raws), dtype=np.float64)
+        k = 0
+        for r in raws:
+            try:
+                t[k], x[k] = C.decode_accel_stamped_x(r)
+                k += 1
+            except ValueError as exc:
+                self.bad_blocks += 1
+                self.get_logger().error(f'excitation: {exc}', throttle_duration_sec=5.0)
+        if k:
+            self._integrate(t[:k], x[:k], per_block=False)
 
     def _on_block(self, msg) -> None:
         self.count.msgs_in += 1
