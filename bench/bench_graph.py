@@ -132,7 +132,8 @@ class Receiver:
             self.node.create_subscription(Float64MultiArray, topic, self._on_block,
                                           C.TWIN_BLOCK_QOS)
         else:
-            self.node.create_subscription(AccelStamped, topic, self._on_sample, C.DATA_QOS)
+            self._sub = self.node.create_subscription(AccelStamped, topic, self._on_sample,
+                                                      C.DATA_QOS, raw=True)
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag, 100)
         self.node.create_subscription(Bool, '/excitation/done', self._on_done, C.LATCHED_QOS)
 
@@ -144,11 +145,14 @@ class Receiver:
         self.last_lat_ns.append(now - int(b.stamp_ns[-1]))
         self.received += len(b)
 
-    def _on_sample(self, msg) -> None:
+    def _on_sample(self, raw) -> None:
+        # an efficient outside consumer: the burst queued behind this message in one callback
+        from seat_twin.nodes._common import decode_accel_stamped_x, take_queued
         now = time.time_ns()
-        st = msg.header.stamp
-        self.lat_ns.append(np.array([now - (st.sec * 1_000_000_000 + st.nanosec)]))
-        self.received += 1
+        raws = [raw] + take_queued(self._sub, 5000)
+        stamps = np.array([decode_accel_stamped_x(r)[0] for r in raws], dtype=np.int64)
+        self.lat_ns.append(now - stamps)
+        self.received += len(raws)
 
     def _on_diag(self, msg) -> None:
         for s in msg.status:
