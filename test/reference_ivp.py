@@ -172,9 +172,40 @@ class ReferenceModel:
         lam = sol[3] if stuck else 0.0 * b0
         return acc, lam
 
+    def _scalar(self, t, y, stuck):
+        """Fast path of :meth:`solve_acc` for one state (Python floats): (ü0, ü1, ü2, λ)."""
+        p = self.p
+        a = self.accel(t)
+        u0, u1, u2, v0, v1, v2 = y
+        d = u1 - u0
+        dd = v1 - v0
+        gc = p.K1 * d / math.sqrt(1.0 + p.soft * d * d) + p.K3 * d + (p.C1 + p.C3) * dd
+        fs = -p.Ks * u0
+        if self.contact > 0:
+            fs -= p.kb * (u0 - p.stroke) + p.cb * v0
+        elif self.contact < 0:
+            fs += p.kb * (-p.stroke - u0) - p.cb * v0
+        if not stuck:
+            fs -= p.Cs * (1.0 + p.asym * self.sign) * v0 + p.Ff * self.sign
+        b = (-p.M0 * a + fs + gc, -(p.m1 + p.m2) * a - gc,
+             -p.m2 * p.L ** 2 * a - p.Krot * (u2 - u1) - p.C2 * (v2 - v1))
+        rows = self._rows(stuck)
+        acc0 = rows[0][0] * b[0] + rows[0][1] * b[1] + rows[0][2] * b[2]
+        acc1 = rows[1][0] * b[0] + rows[1][1] * b[1] + rows[1][2] * b[2]
+        acc2 = rows[2][0] * b[0] + rows[2][1] * b[1] + rows[2][2] * b[2]
+        lam = rows[3][0] * b[0] + rows[3][1] * b[1] + rows[3][2] * b[2] if stuck else 0.0
+        return acc0, acc1, acc2, lam
+
+    def _rows(self, stuck):
+        key = ('rows', stuck)
+        if key not in self._kkt:
+            # only the first three columns act: the constraint right-hand sides are 0
+            self._kkt[key] = [list(map(float, r[:3])) for r in self._matrix(stuck)]
+        return self._kkt[key]
+
     def rhs(self, t, y):
-        acc, _ = self.solve_acc(t, y)
-        return np.concatenate([y[3:], acc])
+        acc0, acc1, acc2, _ = self._scalar(t, y.tolist(), self.stuck)
+        return np.array([y[3], y[4], y[5], acc0, acc1, acc2])
 
     # --- events -----------------------------------------------------------------------------
     def _events(self):
@@ -184,10 +215,10 @@ class ReferenceModel:
             return evs, []
         if self.stuck:
             def up(t, y):
-                return self.solve_acc(t, y)[1] - p.Ff
+                return self._scalar(t, y.tolist(), True)[3] - p.Ff
             up.terminal, up.direction = True, 1
             def down(t, y):
-                return self.solve_acc(t, y)[1] + p.Ff
+                return self._scalar(t, y.tolist(), True)[3] + p.Ff
             down.terminal, down.direction = True, -1
             return [up, down], ['breakaway', 'breakaway']
         def reverse(t, y):
@@ -254,8 +285,12 @@ class ReferenceModel:
             self.sign = 1 if -lam >= 0 else -1
 
     # --- run --------------------------------------------------------------------------------
-    def run(self, t_samples, rtol=1e-10, atol=1e-13, method='DOP853', max_step=np.inf):
-        """Integrate from rest at t_samples[0]; return a dict of outputs at t_samples."""
+    def run(self, t_samples, rtol=1e-10, atol=1e-13, method='DOP853', max_step=2e-3):
+        """Integrate from rest at t_samples[0]; return a dict of outputs at t_samples.
+
+        ``max_step`` [s] bounds the step so that a guard excursion longer than it cannot be
+        stepped over unseen (events are found from sign changes between steps).
+        """
         t_samples = np.asarray(t_samples, float)
         y = np.zeros(6)
         t = float(t_samples[0])
@@ -263,25 +298,34 @@ class ReferenceModel:
         t_end = float(t_samples[-1])
         ts, ys, modes = [], [], []
         idx = 0
+        stalled = 0
         n = len(t_samples)
         while True:
             evs, kinds = self._events()
             te = t_samples[idx:]
+            # a first step long enough for ż0 to leave 0 after a switch (the automatic one
+            # can be so short that ż0 stays exactly 0 and re-triggers the reversal guard)
             sol = solve_ivp(self.rhs, (t, t_end), y, method=method, t_eval=te, events=evs,
-                            rtol=rtol, atol=atol, max_step=max_step)
+                            rtol=rtol, atol=atol, max_step=max_step,
+                            first_step=min(1e-6, t_end - t) if t_end > t else None)
             if not sol.success:
                 raise RuntimeError(f'reference solve_ivp failed at t={t}: {sol.message}')
-            k = sol.t.shape[0]
+            st = np.atleast_1d(np.asarray(sol.t, float))
+            k = st.shape[0]
             if k:
-                ts.append(sol.t)
-                ys.append(sol.y)
+                ts.append(st)
+                ys.append(np.asarray(sol.y, float).reshape(6, k))
                 modes.append((k, self.stuck, self.sign, self.contact))
                 idx += k
             if sol.status != 1:   # reached t_end
                 break
             hit = [i for i, tev in enumerate(sol.t_events) if len(tev)]
             i = min(hit, key=lambda j: sol.t_events[j][0])
-            t = float(sol.t_events[i][0])
+            t_new = float(sol.t_events[i][0])
+            stalled = stalled + 1 if t_new == t else 0
+            if stalled > 20:
+                raise RuntimeError(f'reference: events repeat at t = {t} s ({kinds[i]})')
+            t = t_new
             y = np.array(sol.y_events[i][0], float)
             self._apply(kinds[i], t, y)
             if idx >= n:
@@ -354,11 +398,19 @@ class RideSignal:
         self.amp = amp
         self.phase = rng.uniform(0, 2 * np.pi, n_sines)
         self.shocks = np.array(shocks, float).reshape(-1, 2)
+        self._shock_list = [(float(a), float(b)) for a, b in self.shocks]
         self.sigma = shock_sigma
         self.fade = fade_s
         self.duration = duration_s
 
     def __call__(self, t):
+        if isinstance(t, float):     # fast scalar path (the reference's right-hand side)
+            val = float(np.dot(np.sin(self.w * t + self.phase), self.amp))
+            if t < self.fade:
+                val *= 0.5 - 0.5 * math.cos(math.pi * max(t, 0.0) / self.fade)
+            for t0, a0 in self._shock_list:
+                val += a0 * math.exp(-0.5 * ((t - t0) / self.sigma) ** 2)
+            return val
         t = np.asarray(t, float)
         scalar = t.ndim == 0
         tt = np.atleast_1d(t)

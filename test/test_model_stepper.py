@@ -136,6 +136,39 @@ def test_ride_signal_matches_solve_ivp_reference(ride_run):
           + f"; events {ref['n_events']}")
 
 
+SHORT_REFERENCE_CASES = {
+    # heavy, stiffly sprung seat, light friction: velocity reversals through 0 without sticking
+    'reversals_with_friction': {'seat.mass': 100.0, 'suspension.friction_coefficient': 0.02,
+                                'suspension.stiffness': 40000.0,
+                                'suspension.end_stop_damping': 500.0},
+    'whole_back_damped_buffers': {'posture.backrest': 'whole',
+                                  'suspension.end_stop_stiffness': 0.0,
+                                  'suspension.end_stop_damping': 2000.0,
+                                  'suspension.damping_asymmetry': -0.3},
+    'hands_lumbar_gravity_depth': {'posture.backrest': 'lumbar', 'posture.hands_on_wheel': True,
+                                   'posture.feet_on_footrest': True, 'body.gravity': True,
+                                   'body.k2': 400.0, 'body.depth': 0.25,
+                                   'body.softening': 5000.0, 'suspension.stiffness': 3400.0},
+}
+
+
+@pytest.mark.parametrize('case', list(SHORT_REFERENCE_CASES))
+def test_short_records_match_reference_in_other_regimes(case):
+    p = default_params().replace(**SHORT_REFERENCE_CASES[case])
+    sig = RideSignal(duration_s=6.0, rms=3.0, f_centre=4.0, f_width=1.0,
+                     shocks=((2.0, 12.0), (4.0, -15.0)), shock_sigma=0.03, fade_s=1.0)
+    t = np.arange(int(6.0 * FS) + 1) / FS
+    out = simulate(p, sig(t), FS)
+    ref = reference_response(p, sig, t)
+    assert ref['n_events']['contact'] >= 2
+    if case == 'reversals_with_friction':
+        assert ref['n_events']['reversal'] >= 10 and ref['n_events']['stick'] >= 1
+    for k in ACCELS:
+        err = np.sqrt(np.mean((getattr(out, k) - ref[k]) ** 2)) / np.sqrt(np.mean(ref[k] ** 2))
+        assert err < 0.01, (case, k, err)
+    assert np.count_nonzero(out.stuck != ref['stuck']) <= 3
+
+
 def test_no_chatter_while_stuck(ride_run):
     _, _, _, out, ref, _ = ride_run
     stuck = out.stuck
