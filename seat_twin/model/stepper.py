@@ -310,26 +310,33 @@ def _rk4(W, th0, th1, a0, a1, T, P, stuck, s, es):
 
 
 @njit(cache=True)
-def _locate(k, W, th0, th1, a0, a1, T, P, stuck, s, es):
-    """Fraction of the interval just after guard k's zero, on the cubic Hermite interpolant
-    of the step W[_OX:] -> W[_OX1:] (slopes W[_OK1:], W[_OF1:]); bisection, guard ≤ 0 at
-    th0 and > 0 at th1."""
+def _interp(W, th0, th1, th, T):
+    """W[_OXI:_OXI+6] = cubic Hermite interpolant, at fraction th of the sample interval
+    (length T), of the step th0 -> th1 from W[_OX:] to W[_OX1:] with slopes W[_OK1:],
+    W[_OF1:]."""
     h = (th1 - th0) * T
+    t = (th - th0) / (th1 - th0)
+    t1 = 1.0 - t
+    h00 = (1.0 + 2.0 * t) * t1 * t1
+    h10 = t * t1 * t1 * h
+    h01 = t * t * (3.0 - 2.0 * t)
+    h11 = -t * t * t1 * h
+    for j in range(6):
+        W[_OXI + j] = (h00 * W[_OX + j] + h10 * W[_OK1 + j] + h01 * W[_OX1 + j]
+                       + h11 * W[_OF1 + j])
+
+
+@njit(cache=True)
+def _locate(k, W, th0, th1, th_hi, a0, a1, T, P, stuck, s, es):
+    """Fraction of the interval just after guard k's zero in [th0, th_hi], on the cubic
+    Hermite interpolant of the step th0 -> th1; bisection (guard ≤ 0 at th0, > 0 at th_hi)."""
     lo = th0
-    hi = th1
+    hi = th_hi
     for _ in range(_BISECT_ITERS):
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
             break
-        t = (mid - th0) / (th1 - th0)
-        t1 = 1.0 - t
-        h00 = (1.0 + 2.0 * t) * t1 * t1
-        h10 = t * t1 * t1 * h
-        h01 = t * t * (3.0 - 2.0 * t)
-        h11 = -t * t * t1 * h
-        for j in range(6):
-            W[_OXI + j] = (h00 * W[_OX + j] + h10 * W[_OK1 + j] + h01 * W[_OX1 + j]
-                           + h11 * W[_OF1 + j])
+        _interp(W, th0, th1, mid, T)
         _events(W, _OXI, _af(mid, a0, a1), P, stuck, s, es, _OG2)
         if W[_OG2 + k] > 0.0:
             hi = mid
@@ -340,7 +347,12 @@ def _locate(k, W, th0, th1, a0, a1, T, P, stuck, s, es):
 
 @njit(cache=True)
 def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
-    """Integrate W[_OX:] over one sample interval (floor accel a0 -> a1), with events."""
+    """Integrate W[_OX:] over one sample interval (floor accel a0 -> a1), with events.
+
+    Guards are checked at the end and, on the Hermite interpolant, at the middle of every
+    step (so that an excursion shorter than a step, e.g. a grazing breakaway, is not missed).
+    Returns the mode and whether W[_OK1:] holds the slope at the final state.
+    """
     locked = P[_LOCKED] != 0.0
     for j in range(nsub):
         th = j / nsub
@@ -351,25 +363,40 @@ def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
                 _rhs(W, _OX, _af(th, a0, a1), P, stuck, s, es, _OK1)
             k1_valid = False
             _rk4(W, th, th_end, a0, a1, T, P, stuck, s, es)
+            afe = _af(th_end, a0, a1)
             if locked or count >= _MAX_EVENTS:
                 for i in range(_NX):
                     W[_OX + i] = W[_OX1 + i]
                 break
-            afe = _af(th_end, a0, a1)
+            _rhs(W, _OX1, afe, P, stuck, s, es, _OF1)
             _events(W, _OX1, afe, P, stuck, s, es, _OG)
-            if W[_OG] <= 0.0 and W[_OG + 1] <= 0.0 and W[_OG + 2] <= 0.0:
+            th_mid = 0.5 * (th + th_end)
+            _interp(W, th, th_end, th_mid, T)
+            _events(W, _OXI, _af(th_mid, a0, a1), P, stuck, s, es, _OG2)
+            g_mid0 = W[_OG2]
+            g_mid1 = W[_OG2 + 1]
+            g_mid2 = W[_OG2 + 2]
+            if (W[_OG] <= 0.0 and W[_OG + 1] <= 0.0 and W[_OG + 2] <= 0.0
+                    and g_mid0 <= 0.0 and g_mid1 <= 0.0 and g_mid2 <= 0.0):
                 for i in range(_NX):
                     W[_OX + i] = W[_OX1 + i]
+                    W[_OK1 + i] = W[_OF1 + i]     # FSAL: slope at the new state
+                k1_valid = True
                 break
-            _rhs(W, _OX1, afe, P, stuck, s, es, _OF1)
             best = th_end
             which = -1
             for k in range(3):
-                if W[_OG + k] > 0.0:
-                    tk = _locate(k, W, th, th_end, a0, a1, T, P, stuck, s, es)
-                    if which < 0 or tk < best:
-                        best = tk
-                        which = k
+                gm = g_mid0 if k == 0 else (g_mid1 if k == 1 else g_mid2)
+                if gm > 0.0:
+                    hi = th_mid
+                elif W[_OG + k] > 0.0:
+                    hi = th_end
+                else:
+                    continue
+                tk = _locate(k, W, th, th_end, hi, a0, a1, T, P, stuck, s, es)
+                if which < 0 or tk < best:
+                    best = tk
+                    which = k
             if best < th_end:
                 # re-integrate from the step start to the event
                 _rk4(W, th, best, a0, a1, T, P, stuck, s, es)
@@ -378,14 +405,15 @@ def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
             th = best
             stuck, s, es = _switch(which, W, _af(th, a0, a1), P, stuck, s, es)
             count += 1
-    return stuck, s, es
+    return stuck, s, es, k1_valid
 
 
 @njit(cache=True)
-def _output(W, af, P, stuck, s, es, out, stuck_out, es_out, i):
-    """Write the outputs of sample i from the state W[_OX:]; W[_OK1:] receives its slope
-    (the first k1 of the next interval)."""
-    _rhs(W, _OX, af, P, stuck, s, es, _OK1)
+def _output(W, af, P, stuck, s, es, out, stuck_out, es_out, i, k1_valid):
+    """Write the outputs of sample i from the state W[_OX:]; W[_OK1:] holds (if k1_valid) or
+    receives its slope, which is also the first k1 of the next interval."""
+    if not k1_valid:
+        _rhs(W, _OX, af, P, stuck, s, es, _OK1)
     g, d, dd, phi, th, thd = _connector(W, _OX, P)
     z1dd = P[_TB00] * W[_OK1 + 4] + P[_TB01] * W[_OK1 + 5]
     thdd = P[_TB10] * W[_OK1 + 4] + P[_TB11] * W[_OK1 + 5]
@@ -441,14 +469,16 @@ def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
         if not started:
             started = True
             recheck = False
+            k1_valid = False
             stuck, s, es = _settle(W, ak, P)
         else:
             if recheck:
                 recheck = False
                 k1_valid = False
                 stuck, s, es = _settle(W, a_prev, P)
-            stuck, s, es = _interval(W, a_prev, ak, T, nsub, P, stuck, s, es, k1_valid)
-        _output(W, ak, P, stuck, s, es, out, stuck_out, es_out, i)
+            stuck, s, es, k1_valid = _interval(W, a_prev, ak, T, nsub, P, stuck, s, es,
+                                               k1_valid)
+        _output(W, ak, P, stuck, s, es, out, stuck_out, es_out, i, k1_valid)
         k1_valid = True     # W[_OK1:] = slope at (state, ak): the next interval's first k1
         a_prev = ak
     for j in range(_NX):
