@@ -10,6 +10,7 @@ receives the twin's output and measures latency = receipt time - sample stamp.
 Configurations
     ``block``           excitation/block (20 samples/message) -> twin -> twin/block -> seat,
                         constraints; per-sample topics off. Receiver: twin/block.
+    ``block_5``         as block with 5 samples per message (200 msg/s): latency vs messages.
     ``block_with_sample_outputs``  block transport inside the graph, and the twin also
                         publishes its six per-sample topics. Receiver: twin/seat_accel.
     ``per_sample``      excitation (AccelStamped per sample) -> twin, which publishes its six
@@ -79,6 +80,11 @@ def configs(duration: float) -> dict:
     return {
         'block': {
             'excitation': gen + ['-p', 'block_size:=20', '-p', 'publish_samples:=false',
+                                 '-p', 'wait_for_subscribers:=1'],
+            'twin': ['-p', 'input:=block', '-p', 'publish_samples:=false'],
+            'seat': [], 'receive': ('/twin/block', 'block'), 'block_readers': 3},
+        'block_5': {
+            'excitation': gen + ['-p', 'block_size:=5', '-p', 'publish_samples:=false',
                                  '-p', 'wait_for_subscribers:=1'],
             'twin': ['-p', 'input:=block', '-p', 'publish_samples:=false'],
             'seat': [], 'receive': ('/twin/block', 'block'), 'block_readers': 3},
@@ -298,7 +304,7 @@ def run_config(name: str, cfg: dict, duration: float, logdir: Path) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     ap.add_argument('--duration', type=float, default=20.0, help='seconds of data per config')
-    ap.add_argument('--configs', default='block,block_with_sample_outputs,per_sample,'
+    ap.add_argument('--configs', default='block,block_5,block_with_sample_outputs,per_sample,'
                                           'all_per_sample')
     ap.add_argument('--out', default=str(ROOT / 'bench' / 'results' / 'graph.json'))
     args = ap.parse_args(argv)

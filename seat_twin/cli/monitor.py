@@ -107,7 +107,7 @@ def render(statuses: dict[str, dict], levels: dict[str, int] | None = None,
                    f'({cons.get("accel_rms_source")}); end-stop hits '
                    f'{cons.get("end_stop_hits")} (fwd {cons.get("end_stop_hits_forward")}, back '
                    f'{cons.get("end_stop_hits_backward")})')
-        for name in sorted(n for n in statuses if n.startswith('constraints: (')):
+        for name in [n for n in statuses if n.startswith("constraints: (")]:  # as published
             v = statuses[name]
             out.append(f'  {name[len("constraints: "):]:<40} {_num(_f(v, "value"), ".4g"):>10} '
                        f'< {_num(_f(v, "limit"), ".4g"):<8} {v.get("unit", ""):<2} '
