@@ -41,6 +41,8 @@ def register(subparsers) -> None:
                     'the end of the data or on Ctrl-C, and print the final SEAT summary.')
     p.add_argument('--bag', default=None, metavar='PATH',
                    help='excitation bag (default: bags/niae_ride_10kmh; with --rig: none)')
+    p.add_argument('--topic', default='/floor/accel', metavar='TOPIC',
+                   help='excitation topic of the bag (default /floor/accel; AccelStamped or Imu)')
     p.add_argument('--rate', type=float, default=1.0, metavar='R',
                    help='replay speed factor (default 1.0 = real time)')
     p.add_argument('--rig', action='store_true',
@@ -59,7 +61,8 @@ def options_from_args(args, **over):
     topics = None
     if getattr(args, 'topics', None):
         topics = tuple(t.strip() for t in args.topics.split(',') if t.strip())
-    kw = dict(bag=getattr(args, 'bag', None), params=args.params, graph_config=args.config,
+    kw = dict(bag=getattr(args, 'bag', None), topic=getattr(args, 'topic', '/floor/accel'),
+              params=args.params, graph_config=args.config,
               rate=getattr(args, 'rate', 1.0), rig=getattr(args, 'rig', False),
               record=args.record, record_topics=topics, per_sample=args.per_sample,
               block_size=args.block_size, duration_s=getattr(args, 'duration', None),

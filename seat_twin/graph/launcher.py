@@ -51,6 +51,7 @@ class LaunchOptions:
     """What to run. Paths may be str or Path; ``None`` = default."""
 
     bag: str | None = None                    # default: the bundled default ride
+    topic: str = '/floor/accel'               # excitation topic of the bag (AccelStamped / Imu)
     params: str | None = None                 # twin parameters (ROS 2 YAML); default twin_default
     graph_config: str | None = None           # node settings; default config/graph.yaml
     rate: float = 1.0                         # replay speed factor
@@ -262,7 +263,8 @@ class GraphLauncher:
         cmds['constraints'] = node_command('constraints', files, {}, None,
                                            o.node_args.get('constraints'))
         if self.bag is not None:
-            exc_p = {'source': 'bag', 'bag_path': str(self.bag), 'rate': _float_arg(o.rate),
+            exc_p = {'source': 'bag', 'bag_path': str(self.bag), 'bag_topic': o.topic,
+                     'rate': _float_arg(o.rate),
                      'block_size': str(int(o.block_size)),
                      'publish_samples': 'true' if (self.per_sample or o.rig) else 'false'}
             exc_r = {}
@@ -341,7 +343,7 @@ class GraphLauncher:
             return None
         try:
             from seat_twin.bags.io import read_series
-            s = read_series(self.bag, '/floor/accel')
+            s = read_series(self.bag, self.opts.topic)
             return len(s.cleaned()[0])
         except Exception:  # noqa: BLE001 - only used to finish early; quiescence otherwise
             return None
@@ -356,7 +358,10 @@ class GraphLauncher:
         o = self.opts
         t_start = self._t0
         interrupted = False
+        # Ctrl-C and SIGTERM both mean: stop the graph in order (SIGINT is installed explicitly:
+        # a launcher started in the background of a script inherits it ignored)
         old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
+        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
         try:
             self.watcher = Watcher(o.record, o.record_topics)
             cmds = self.commands()
@@ -392,6 +397,7 @@ class GraphLauncher:
             interrupted = True
         finally:
             signal.signal(signal.SIGTERM, old_term)
+            signal.signal(signal.SIGINT, old_int)
             try:
                 self.stop()
             finally:
@@ -476,12 +482,14 @@ class GraphLauncher:
         exp = self.expected_samples
         n_int = int(twin.get('samples_out', 0) or 0)
         n_seat = int(seat.get('samples', 0) or 0) if seat else 0
+        ended = w is not None and w.done is True   # the whole bag was replayed
         graph = {
             'interrupted': interrupted, 'wall_s': round(wall_s, 3),
             'rate': self.opts.rate, 'per_sample_topics': self.per_sample,
             'samples_expected': exp, 'samples_in': int(twin.get('samples_in', 0) or 0),
             'samples_integrated': n_int, 'samples_evaluated': n_seat,
-            'samples_lost': (exp - n_seat) if exp is not None else None,
+            'end_of_data': ended,
+            'samples_lost': (exp - n_seat) if (exp is not None and ended) else None,
             'twin_input': {k: twin.get(k) for k in ('nonfinite', 'held', 'skipped', 'gaps',
                                                    'gap_s', 'backwards', 'restarts')
                            if k in twin},
