@@ -104,7 +104,7 @@ _OG2 = _OG + 3         # guards during bisection (3)
 _NWORK = _OG2 + 3
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _af(th, a0, a1):
     """Floor acceleration [m/s²] at fraction ``th`` ∈ [0, 1] of the sample interval (FOH)."""
     if th == 0.0:
@@ -114,7 +114,7 @@ def _af(th, a0, a1):
     return a0 + (a1 - a0) * th
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _connector(W, o, P):
     """Body kinematics and connector tension of state W[o:o+6]: (G, d, ḋ, φ(d), θ, θ̇)."""
     y0 = W[o + 2]
@@ -135,7 +135,7 @@ def _connector(W, o, P):
     return g, d, dd, phi, th, thd
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _holding(W, o, af, P, es):
     """D [N]: net force on the mobile part other than friction, at ż0 = 0 (W[o+1] must be
     0 for the connector damping to be the stuck one)."""
@@ -147,7 +147,7 @@ def _holding(W, o, af, P, es):
     return dh
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _rhs(W, o, af, P, stuck, s, es, do):
     """W[do:do+11] = d/dt of the augmented state W[o:o+11] (motion + energy quadratures) in
     mode (stuck, s, es) under floor acceleration af."""
@@ -203,7 +203,7 @@ def _rhs(W, o, af, P, stuck, s, es, do):
     W[do + _X_EBODY] = pbody
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _events(W, o, af, P, stuck, s, es, og):
     """Guard functions of the mode at state W[o:]; W[og+k] > 0 means guard k has crossed.
 
@@ -309,7 +309,7 @@ def _rk4(W, th0, th1, a0, a1, T, P, stuck, s, es):
                                          + W[_OK4 + j])
 
 
-@njit(cache=True)
+@njit(cache=True, inline='always')
 def _interp(W, th0, th1, th, T):
     """W[_OXI:_OXI+6] = cubic Hermite interpolant, at fraction th of the sample interval
     (length T), of the step th0 -> th1 from W[_OX:] to W[_OX1:] with slopes W[_OK1:],
@@ -371,7 +371,11 @@ def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
             _rhs(W, _OX1, afe, P, stuck, s, es, _OF1)
             _events(W, _OX1, afe, P, stuck, s, es, _OG)
             th_mid = 0.5 * (th + th_end)
-            _interp(W, th, th_end, th_mid, T)
+            # Hermite midpoint; slipping, the guards depend on (z0, ż0) only
+            h8 = 0.125 * (th_end - th) * T
+            for i in range(2 if stuck == 0 else 6):
+                W[_OXI + i] = (0.5 * (W[_OX + i] + W[_OX1 + i])
+                               + h8 * (W[_OK1 + i] - W[_OF1 + i]))
             _events(W, _OXI, _af(th_mid, a0, a1), P, stuck, s, es, _OG2)
             g_mid0 = W[_OG2]
             g_mid1 = W[_OG2 + 1]
