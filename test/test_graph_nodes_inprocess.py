@@ -119,3 +119,20 @@ def test_twin_block_in_block_out_with_nan_and_seat_constraints(ctx):
         ex.shutdown()
         for n in (twin, seat, cons, drv):
             n.destroy_node()
+
+
+def test_twin_keeps_running_on_an_unusable_sample_rate(ctx):
+    from std_msgs.msg import Float64MultiArray
+
+    from seat_twin.nodes.twin import TwinNode
+
+    twin = TwinNode(context=ctx)
+    try:
+        t = T0 + np.arange(100, dtype=np.int64) * 10_000_000      # 100 Hz: below the stepper's
+        twin._on_block(pack(Block(t, {'accel_x': np.zeros(100)})))
+        assert twin.unusable == 100 and '100 Hz' in twin.last_error
+        st = {s.name: s for s in twin.diagnostics_statuses()}['twin: input']
+        assert st.level == bytes([2]) and 'cannot be integrated' in st.message
+        assert isinstance(pack(Block(t, {})), Float64MultiArray)
+    finally:
+        twin.destroy_node()

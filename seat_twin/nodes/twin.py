@@ -130,6 +130,8 @@ class TwinNode(Node):
         self.count = C.MessageCounter()
         self.ignored_msgs = 0
         self.bad_blocks = 0
+        self.unusable = 0            # samples that could not be integrated (see last_error)
+        self.last_error = ''
         self._active: str | None = None if self.input_mode == 'auto' else self.input_mode
         self._pending: list[tuple] = []   # (segment, StepOutput, param_version)
         self._pending_n = 0
@@ -282,7 +284,14 @@ class TwinNode(Node):
         self._last_input_wall = time.monotonic()
         for seg in self.guard.push(t_ns, x):
             if self.stepper is None:
-                self._make_stepper()
+                try:
+                    self._make_stepper()
+                except ParameterError as exc:   # e.g. a sample rate the stepper cannot take
+                    self.unusable += len(seg)
+                    self.last_error = (f'excitation at {self.guard.fs_hz:.6g} Hz cannot be '
+                                       f'integrated: {exc}')
+                    self.get_logger().error(self.last_error, throttle_duration_sec=5.0)
+                    continue
             if seg.restart:
                 self._flush_block()
                 self.get_logger().warning(
@@ -370,16 +379,17 @@ class TwinNode(Node):
         self.count.update_rates()
         g = self.guard.counters
         anomalies = g.nonfinite + g.gaps + g.backwards + g.restarts + self.bad_blocks
-        level = 0 if not anomalies else 1
+        level = 2 if self.unusable else 0 if not anomalies else 1
         vals = {'samples_in': self.count.samples_in, 'samples_since_reset':
                 self.stepper.n_samples if self.stepper is not None else 0,
                 **g.as_dict(), **self.count.as_dict(), 'ignored_msgs': self.ignored_msgs,
-                'bad_blocks': self.bad_blocks, 'transport': self._active or 'none',
+                'bad_blocks': self.bad_blocks, 'unusable': self.unusable,
+                'transport': self._active or 'none',
                 'block_subscribers': self.block_pub.get_subscription_count(),
                 'sample_rate_hz': float(self.guard.fs_hz or math.nan),
                 'last_stamp_ns': self.guard.last_stamp_ns if self.guard.last_stamp_ns is not None
                 else -1, 'publish_samples': self.publish_samples}
-        msg = 'OK' if not anomalies else (
+        msg = self.last_error if self.unusable else 'OK' if not anomalies else (
             f'{g.nonfinite} non-finite, {g.gaps} gaps, {g.backwards} backwards, '
             f'{g.restarts} restarts')
         name = self.get_fully_qualified_name()
