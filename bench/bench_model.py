@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -54,6 +55,16 @@ def _best(fn, repeat: int) -> float:
     return best
 
 
+def _best_cpu(fn, repeat: int) -> float:
+    """Best process CPU time [s] (less sensitive than wall time to other loads)."""
+    best = float('inf')
+    for _ in range(repeat):
+        t0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - t0)
+    return best
+
+
 def _ride(duration_s: float) -> RideSignal:
     shocks = tuple((t0, (-1) ** i * 4.0) for i, t0 in enumerate(np.arange(12.0, duration_s,
                                                                           13.0)))
@@ -62,6 +73,7 @@ def _ride(duration_s: float) -> RideSignal:
 
 def run(fs_hz: float = 1000.0, duration_s: float = 600.0, single_s: float = 30.0,
         ref_s: float = 60.0, repeat: int = 3) -> dict:
+    load_before = os.getloadavg()
     p = default_params().replace(**PARAMS)
     sig = _ride(duration_s)
     t = np.arange(int(round(duration_s * fs_hz))) / fs_hz
@@ -70,6 +82,7 @@ def run(fs_hz: float = 1000.0, duration_s: float = 600.0, single_s: float = 30.0
 
     # --- offline, whole record
     t_sim = _best(lambda: simulate(p, a, fs_hz), repeat)
+    cpu_sim = _best_cpu(lambda: simulate(p, a, fs_hz), repeat)
     out = simulate(p, a, fs_hz)
 
     # --- live: one sample per call
@@ -118,7 +131,8 @@ def run(fs_hz: float = 1000.0, duration_s: float = 600.0, single_s: float = 30.0
         'stuck_fraction': float(out.stuck.mean()),
         'end_stop_contact_fraction': float(np.mean(out.end_stop_contact != 0)),
         'simulate': {'seconds': t_sim, 'us_per_sample': t_sim / len(a) * 1e6,
-                     'realtime_factor': rt_sim, 'target_realtime_factor': TARGET_RT},
+                     'realtime_factor': rt_sim, 'target_realtime_factor': TARGET_RT,
+                     'cpu_seconds': cpu_sim, 'cpu_us_per_sample': cpu_sim / len(a) * 1e6},
         'single_sample': {'calls': n1, 'loop_us_per_call': loop_us,
                           'mean_us': float(per_call_us.mean()),
                           'median_us': float(np.median(per_call_us)),
@@ -134,6 +148,8 @@ def run(fs_hz: float = 1000.0, duration_s: float = 600.0, single_s: float = 30.0
                       'speedup_vs_reference': t_ref / t_step_ref,
                       'events': ref['n_events'],
                       'rms_error_over_rms': agree},
+        'load_average_1min_before_after': [load_before[0], os.getloadavg()[0]],
+        'cpus': os.cpu_count(),
         'python': platform.python_version(), 'numpy': np.__version__,
         'scipy': scipy.__version__, 'numba': numba.__version__,
         'machine': platform.machine(), 'processor': platform.processor(),
@@ -164,6 +180,8 @@ def main(argv=None) -> int:
     print(f"  {'variant':34s} {'us/sample':>10s} {'x real time':>12s}")
     print(f"  {'simulate, %g s record' % args.duration:34s} {s['us_per_sample']:10.3f} "
           f"{s['realtime_factor']:12.0f}   target >= {TARGET_RT:.0f}: {ok_rt}")
+    print(f"  {'   (process CPU time)':34s} {s['cpu_us_per_sample']:10.3f} "
+          f"{1e6 / s['cpu_us_per_sample'] / args.fs:12.0f}")
     print(f"  {'step(), 1 sample per call (mean)':34s} {one['mean_us']:10.2f} "
           f"{1e6 / one['mean_us'] / args.fs:12.0f}   target < {TARGET_SINGLE_US:.0f} us: {ok_1}")
     print(f"  {'   median / p99 / max':34s} {one['median_us']:.2f} / {one['p99_us']:.2f} / "
@@ -179,6 +197,9 @@ def main(argv=None) -> int:
     print(f"  -> stepper / solve_ivp speed ratio {ref['speedup_vs_reference']:.0f}; "
           'accel rms difference ' + ', '.join(f'{k.split("_")[0]} {100 * v:.4f} %'
                                              for k, v in ref['rms_error_over_rms'].items()))
+    la = res['load_average_1min_before_after']
+    print(f"  machine load average {la[0]:.1f} -> {la[1]:.1f} on {res['cpus']} CPUs "
+          '(wall-time figures drop when other jobs share the CPUs)')
     print(f'  wrote {out}')
     return 0
 

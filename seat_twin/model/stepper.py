@@ -36,11 +36,17 @@ Floor acceleration is a first-order hold: linear between consecutive samples (th
 the previous sample, so feeding a record in chunks of any size gives bit-identical output). A
 numba kernel integrates each sample interval with classical RK4 in ``ceil(1 ms · fs)``
 sub-steps (h ≤ 1 ms). Each mode (stuck / slipping forward / backward, end-stop contact) is
-smooth; a mode's guard functions are checked at the end of every (sub-)step and, when one has
-crossed, its zero is located on the step's cubic Hermite interpolant by bisection (to ~1e-16
-of a sample), the step is re-integrated from its start to the event, the mode is switched and
-the rest of the step is integrated in the new mode. Energies are quadrature states of the same
-RK4 scheme, so the balance closes to the integration error (a few 1e-9 relative).
+smooth; a mode's guard functions are checked at the end and (on the step's cubic Hermite
+interpolant) at the middle of every (sub-)step, so that a grazing excursion shorter than a step
+is not missed; when one has crossed, its zero is located on the interpolant by bisection (to
+~1e-16 of a sample), the step is re-integrated from its start to the event, the mode is
+switched and the rest of the step is integrated in the new mode. Energies are quadrature
+states of the same RK4 scheme, so the balance closes to the integration error (~1e-8
+relative on a 60 s ride record).
+
+The kernel is compiled by numba on first use and cached on disk (``cache=True``: about 10 s
+once per machine, then well under a second per process); :func:`warm_up` (called by the first
+:class:`TwinStepper`) loads it so the first :meth:`TwinStepper.step` of a live node is fast.
 
 Energy bookkeeping (``TwinStepper.energy``, cumulative J since reset) in the floor frame:
 ``input_work`` = ∫ −a_f (M0 ż0 + inertialᵀ ẏ) dt (work of the floor's inertial forces);
@@ -666,7 +672,7 @@ class TwinStepper:
         self.params = _as_params(params)
         self._P = _pack(self.params)
         self.reset()
-        _warm_up()
+        warm_up()
 
     # --------------------------------------------------------------------------------------
     def reset(self) -> None:
@@ -762,8 +768,10 @@ class TwinStepper:
 _WARM = False
 
 
-def _warm_up() -> None:
-    """Compile (or load from numba's cache) the kernel once per process."""
+def warm_up() -> None:
+    """Compile (or load from numba's on-disk cache) the kernel once per process; called by
+    the first :class:`TwinStepper`, so a live node pays it at construction, not at the first
+    sample."""
     global _WARM
     if _WARM:
         return
@@ -787,4 +795,4 @@ def simulate(params: TwinParams, floor_accel_x, fs_hz: float) -> StepOutput:
     return TwinStepper(params, fs_hz).step(floor_accel_x)
 
 
-__all__ = ['TwinStepper', 'StepOutput', 'simulate', 'FS_MIN_HZ', 'FS_MAX_HZ']
+__all__ = ['TwinStepper', 'StepOutput', 'simulate', 'warm_up', 'FS_MIN_HZ', 'FS_MAX_HZ']
