@@ -277,7 +277,7 @@ def test_locked_suspension_has_no_travel():
     assert np.all(o.travel == 0) and np.all(o.seat_accel == a) and not o.stuck.any()
 
 
-# --- chunking and live parameter changes -----------------------------------------------------------
+# --- chunking and live parameter changes ---------------------------------------------------
 @pytest.mark.parametrize('fs', [250.0, 1000.0])
 def test_chunked_equals_one_piece(fs):
     p = default_params().replace(**NONLINEAR)
@@ -346,7 +346,7 @@ def test_reset_restarts_from_rest():
     np.testing.assert_array_equal(first.upper_body_accel, again.upper_body_accel)
 
 
-# --- errors ----------------------------------------------------------------------------------------
+# --- errors ------------------------------------------------------------------------------
 @pytest.mark.parametrize('name,value', [
     ('seat.mass', -1.0), ('suspension.stiffness', -10.0), ('body.k1', float('nan')),
     ('suspension.stroke', 0.0), ('body.upper_mass', float('inf')),
