@@ -645,7 +645,8 @@ class TwinStepper:
 
     Parameters
     ----------
-    params : TwinParams (or a mapping of flat parameter names, validated here).
+    params : TwinParams, or a mapping of flat parameter names validated here (a complete
+        set: names left out take their defaults; use ``TwinParams.replace`` to change a few).
     fs_hz : sample rate of the floor acceleration [Hz], finite, in [200, 5000].
 
     Attributes
