@@ -94,7 +94,10 @@ def test_change_takes_effect_from_the_next_sample(run):
     unchanged = TwinStepper(TwinParams(), 500.0).step(x)
     np.testing.assert_array_equal(blk.channels['travel'][:k], unchanged.travel[:k])
     diff = np.abs(blk.channels['travel'][k:] - unchanged.travel[k:])
-    assert diff[:5].max() < 1e-6 < diff.max()  # continuous at k, then visibly different
+    scale = np.abs(unchanged.travel).max()
+    # sample k differs by one sample interval integrated with the new stiffness (state kept,
+    # no jump); afterwards the outputs are visibly those of the softer suspension
+    assert diff[0] < 0.01 * scale and diff.max() > 0.05 * scale, (diff[0], diff.max(), scale)
 
 
 def test_constraints_verdict_follows_the_change(run):
