@@ -367,7 +367,7 @@ class GraphLauncher:
             cmds = self.commands()
             if 'excitation' in cmds:
                 # started paused now (its start-up overlaps the others'), resumed when connected
-                self.expected_samples = None if o.rig else self._expected()
+                self.expected_samples = self._expected()
                 self._spawn('excitation', cmds['excitation'] + ['-p', 'paused:=true'])
             for name in GRAPH_NODES:
                 self._spawn(name, cmds[name])
@@ -451,16 +451,19 @@ class GraphLauncher:
         self._mark('end_of_data')
         # drain: the seat node has evaluated everything the twin integrated
         drain_end = time.monotonic() + o.drain_timeout_s
+        counts, counts_since = None, time.monotonic()
         while True:
             self._check_alive()
             w.spin(0.1)
             seat_n, twin_n = self._seat_samples(), self._twin_integrated()
+            if (seat_n, twin_n) != counts:
+                counts, counts_since = (seat_n, twin_n), time.monotonic()
             exp = self.expected_samples
             if exp is not None and seat_n >= exp and twin_n >= exp:
                 w.spin(0.3)   # last values / diagnostics in flight
                 self._mark('drained')
                 return
-            if time.monotonic() - w.last_change > o.quiet_s and seat_n and seat_n == twin_n:
+            if time.monotonic() - counts_since > o.quiet_s and seat_n and seat_n == twin_n:
                 self._mark('drained')
                 return
             if time.monotonic() > drain_end:

@@ -107,15 +107,24 @@ class BagRecorder:
             if topic in LATCHED_TOPICS:
                 from seat_twin.nodes._common import TWIN_BLOCK_QOS
                 qos = TWIN_BLOCK_QOS
-            self._subs[topic] = self.node.create_subscription(
-                cls, topic, lambda raw, t=topic: self._write(t, raw), qos, raw=True)
+            holder: dict = {}
+            holder['sub'] = self.node.create_subscription(
+                cls, topic, lambda raw, t=topic, h=holder: self._write(t, raw, h['sub']), qos,
+                raw=True)
+            self._subs[topic] = holder['sub']
         return [t for t in self.topics if t not in self._subs]
 
-    def _write(self, topic: str, raw: bytes) -> None:
+    def _write(self, topic: str, raw: bytes, sub=None) -> None:
         if self._closed:
             return
-        self.writer.write(self._conns[topic], time.time_ns(), raw)
-        self.counts[topic] += 1
+        from seat_twin.nodes._common import take_queued
+
+        now = time.time_ns()
+        conn = self._conns[topic]
+        burst = [raw] + (take_queued(sub, 2000) if sub is not None else [])
+        for r in burst:   # the burst queued behind this message, in one callback
+            self.writer.write(conn, now, r)
+        self.counts[topic] += len(burst)
 
     def close(self) -> None:
         if self._closed:
