@@ -12,7 +12,7 @@ There is no ``ros2 launch`` in the PyPI wheels, so this module is the launcher:
    at ``rate``, block transport ``excitation/block``, ``wait_for_subscribers``);
 4. at the end of the data (``excitation/done`` = true) the launcher waits until the ``seat``
    node has evaluated every sample the twin integrated (``samples`` counters in the
-   diagnostics, or nothing new for ``quiet_s``), then stops the nodes: SIGINT, after
+   diagnostics, or the counters unchanged for ``quiet_s``), then stops the nodes: SIGINT, after
    ``sigint_timeout_s`` SIGTERM, after ``sigterm_timeout_s`` SIGKILL. Ctrl-C (SIGINT) or
    SIGTERM of the launcher does the same at once.
 
@@ -146,7 +146,6 @@ class Watcher:
         self.status_message: dict[str, str] = {}
         self.done = None                        # None, False (started), True (end of data)
         self.done_wall = None
-        self.last_change = time.monotonic()
         self.node.create_subscription(DiagnosticArray, '/diagnostics', self._on_diag,
                                       C.RESULT_QOS)
         self.node.create_subscription(Bool, '/excitation/done', self._on_done, C.LATCHED_QOS)
@@ -158,8 +157,6 @@ class Watcher:
     def _on_diag(self, msg) -> None:
         for st in msg.status:
             vals = {kv.key: _parse(kv.value) for kv in st.values}
-            if self.status.get(st.name) != vals:
-                self.last_change = time.monotonic()
             self.status[st.name] = vals
             self.status_level[st.name] = st.level[0] if isinstance(st.level, bytes) else st.level
             self.status_message[st.name] = st.message
