@@ -2,7 +2,9 @@
 bag of the nominal twin plus noise gives ``none``.
 
 Fast set: 75 s records at 250 Hz (the truth model of :mod:`seat_twin.gap.truth`, written as a
-rig bag and read back, as ``seat-twin gap`` does); about 5 s per case on one core.
+rig bag and read back, as ``seat-twin gap`` does), the rig's stiffness/damping drawn 10 %
+around the nominal as in ``seat-twin gap validate``; the default pipeline (nuisance
+re-calibration on). About 8 s per case on one core.
 """
 import numpy as np
 import pytest
@@ -20,7 +22,7 @@ FS_HZ = 250.0
 def _bag(tmp_path, effect, seed):
     trial = make_trial(np.random.default_rng([seed, EFFECTS.index(effect) if effect in EFFECTS
                                               else 99]),
-                       TwinParams(), DURATION_S, effect=effect, fs_hz=FS_HZ)
+                       TwinParams(), DURATION_S, effect=effect, fs_hz=FS_HZ, randomise=0.1)
     path = write_rig_bag(tmp_path / f'rig_{effect}', trial.record)
     return load_rig_bag(path), trial
 

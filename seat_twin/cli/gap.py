@@ -34,6 +34,9 @@ def register(subparsers) -> None:
     p.add_argument('--report', metavar='DIR', default=None,
                    help='write figures, summary.txt and diagnosis.json there')
     p.add_argument('--json', action='store_true', help='print one JSON object on stdout')
+    p.add_argument('--no-recalibrate', action='store_true',
+                   help='do not re-calibrate the nuisance set (suspension/body stiffness and '
+                        'damping) before testing the effects')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
     p.set_defaults(func=run)
     sub = p.add_subparsers(dest='gap_command', metavar='validate')
@@ -52,6 +55,11 @@ def register(subparsers) -> None:
                    help='probability of a no-effect trial (default 0.2)')
     v.add_argument('--workers', type=int, default=None, metavar='N',
                    help='worker processes (default min(2, CPUs))')
+    v.add_argument('--randomise', type=float, default=0.1, metavar='SIGMA',
+                   help="σ of the log-normal draw of the rig's stiffness/damping values around "
+                        'the nominal (default 0.1; 0 = the rig is nominal apart from the effect)')
+    v.add_argument('--no-recalibrate', action='store_true',
+                   help='diagnose without re-calibrating the nuisance set')
     v.add_argument('--calibrate', action='store_true',
                    help='run null trials only and write the decision thresholds')
     v.add_argument('--thresholds-out', metavar='FILE', default=None,
@@ -77,7 +85,8 @@ def run(args) -> int:
                              '"validate"')
     nominal = params_from_file(args.params) if args.params else TwinParams()
     record = load_rig_bag(args.bag)
-    d = diagnose(record, nominal, holdout=args.holdout, progress=not args.no_progress)
+    d = diagnose(record, nominal, holdout=args.holdout, progress=not args.no_progress,
+                 recalibrate=not args.no_recalibrate)
     text = summary(d)
     if args.report:
         files = write_report(d, record, args.report)
@@ -94,7 +103,8 @@ def _validation_text(s: dict) -> str:
     from seat_twin.gap.validate import VERDICT_COLUMNS
 
     L = [f"gap validate: {s['trials']} trials (seed {s['seed']}, {s['duration_s']:.0f} s each; "
-         f"{s['effect_trials']} with an effect, {s['null_trials']} without)",
+         f"{s['effect_trials']} with an effect, {s['null_trials']} without; rig parameters "
+         f"randomised sigma {s['randomise']}, re-calibration {'on' if s['recalibrate'] else 'off'})",
          f"  culprit accuracy      {s['culprit_accuracy']:.1%}   (target >= 90 %)",
          f"  false alarms on none  {s['false_alarms']}/{s['null_trials']} = "
          f"{s['false_alarm_rate']:.1%}   (target <= 10 %)",
@@ -125,13 +135,15 @@ def run_validate(args) -> int:
     if args.calibrate:
         out = args.thresholds_out or THRESHOLDS_FILE
         r = calibrate(args.trials, args.seed, duration_s=args.duration, workers=args.workers,
-                      progress=not args.no_progress, write=out)
+                      progress=not args.no_progress, write=out, randomise=args.randomise,
+                      recalibrate=not args.no_recalibrate)
         text = f'thresholds written to {out}:\n' + json.dumps(r['thresholds'], indent=1)
         res = r['results']
         obj = r['thresholds']
     else:
         s = validate(args.trials, args.seed, duration_s=args.duration, p_none=args.p_none,
-                     workers=args.workers, progress=not args.no_progress)
+                     workers=args.workers, progress=not args.no_progress,
+                     randomise=args.randomise, recalibrate=not args.no_recalibrate)
         text = _validation_text(s)
         res = s['results']
         obj = {k: v for k, v in s.items() if k != 'results'}

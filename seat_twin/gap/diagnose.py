@@ -1,12 +1,18 @@
 """Sim-to-real gap diagnosis of a rig record (issue 9; GAP-DX of the research note §3).
 
 1. Split the record: training = first ``1 − holdout``, held-out = the last ``holdout``
-   (contiguous). The nominal twin is simulated over the whole record (so the held-out part
-   starts from the right state); every gap is scored on the held-out samples.
+   (contiguous). Every model is simulated over the whole record (so the held-out part starts
+   from the right state); every gap is scored on the held-out samples. Re-calibrate the
+   nuisance set (suspension and body stiffness/damping, log-multipliers, weak prior) on the
+   training part: the *baseline* is the re-calibrated twin (GAP-DX step 1).
 2. WHERE (:mod:`seat_twin.gap.where`): gap per channel, SEAT error, per one-third-octave band,
    per time segment, per excitation level, and by sub-system (human-side replay).
 3. WHICH (:mod:`seat_twin.gap.library`): each candidate effect fitted on (a decimated,
-   shortened copy of) the training part, scored on the held-out part; ranked by held-out gap.
+   shortened copy of) the training part on the re-calibrated baseline; the four best by
+   training gap and the posture candidates are refitted jointly with the nuisance set (one
+   round of coordinate descent; postures also from the configured values, since the
+   baseline was calibrated in the wrong posture); all are scored on the held-out part and
+   ranked by held-out gap.
 4. Confidence: block bootstrap of the held-out part (5 s blocks, 2000 resamples):
    ``P(J_h < J_0)`` and ``P_best(h)`` (share of resamples in which h has the lowest gap).
 5. Verdict (thresholds calibrated on null trials, ``seat_twin/gap/data/thresholds.json``):
@@ -31,7 +37,8 @@ import numpy as np
 
 from seat_twin.errors import ParameterError, SignalError
 from seat_twin.gap import where as W
-from seat_twin.gap.library import EFFECTS, FITTERS, Fit, build_context
+from seat_twin.gap.library import (EFFECTS, FITTERS, STRUCTURAL, Fit, build_context,
+                                   calibrate_nuisance, refit_jointly)
 from seat_twin.gap.model import Augmentation, predict
 from seat_twin.gap.rig import RigRecord
 from seat_twin.gap.signatures import evidence as compute_evidence
@@ -41,15 +48,35 @@ THRESHOLDS_FILE = Path(__file__).resolve().parent / 'data' / 'thresholds.json'
 BLOCK_S = 5.0
 N_BOOT = 2000
 MIN_HOLDOUT_S = 10.0
+NUISANCE_MAX_NFEV = 10   # baseline re-calibration budget per trust-region round
+JOINT_REFIT = 4          # candidates refitted jointly with the nuisance set
 
 
-def load_thresholds(path: str | Path | None = None) -> dict[str, Any]:
-    """Decision thresholds ``g_min``, ``p_min``, ``j_none`` (+ ``provenance``)."""
-    data = json.loads(Path(path or THRESHOLDS_FILE).read_text())
+def load_thresholds(recalibrate: bool = True, path: str | Path | None = None
+                    ) -> dict[str, Any]:
+    """Decision thresholds ``g_min``, ``p_min``, ``j_none`` (+ ``provenance``) of the pipeline
+    with (``recalibrated``) or without (``nominal``) nuisance re-calibration, from the
+    package data file (written by ``seat-twin gap validate --calibrate``)."""
+    path = Path(path or THRESHOLDS_FILE)
+    key = 'recalibrated' if recalibrate else 'nominal'
+    data = json.loads(path.read_text())
+    if key not in data:
+        raise ParameterError(f'{path}: no thresholds for the {key!r} pipeline; run seat-twin '
+                             f'gap validate --calibrate{"" if recalibrate else " --no-recalibrate"}')
+    thr = data[key]
     for k in ('g_min', 'p_min', 'j_none'):
-        if k not in data:
-            raise ParameterError(f'{path or THRESHOLDS_FILE}: missing threshold {k!r}')
-    return data
+        if k not in thr:
+            raise ParameterError(f'{path}: {key}: missing threshold {k!r}')
+    return thr
+
+
+def store_thresholds(thr: dict, recalibrate: bool, path: str | Path | None = None) -> Path:
+    """Write ``thr`` as the thresholds of one pipeline, keeping the other's."""
+    path = Path(path or THRESHOLDS_FILE)
+    data = json.loads(path.read_text()) if path.is_file() else {}
+    data['recalibrated' if recalibrate else 'nominal'] = thr
+    path.write_text(json.dumps(data, indent=2) + '\n')
+    return path
 
 
 @dataclass
@@ -64,6 +91,8 @@ class Diagnosis:
     evidence: dict
     subsystem: dict | None
     heldout_j0: float
+    heldout_j_uncalibrated: float
+    recalibrated: dict
     thresholds: dict
     timing_s: dict
     record: dict
@@ -82,7 +111,9 @@ class Diagnosis:
         """Everything (evidence, bootstrap, sub-system, timing) for ``--report``."""
         out = self.to_json()
         out.update({'ranking_detail': self.ranking, 'evidence': self.evidence,
-                    'subsystem': self.subsystem, 'heldout_gap_nominal': self.heldout_j0,
+                    'subsystem': self.subsystem, 'heldout_gap_baseline': self.heldout_j0,
+                    'heldout_gap_uncalibrated': self.heldout_j_uncalibrated,
+                    'recalibrated_multipliers': self.recalibrated,
                     'thresholds': self.thresholds, 'timing_s': self.timing_s,
                     'record': self.record})
         return out
@@ -125,7 +156,8 @@ def block_bootstrap(sq_err: dict[str, np.ndarray], scales: dict, fs_hz: float,
 
 def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
              progress: bool = True, thresholds: dict | None = None,
-             effects: tuple[str, ...] = EFFECTS, seed: int = 0) -> Diagnosis:
+             effects: tuple[str, ...] = EFFECTS, seed: int = 0,
+             recalibrate: bool = True) -> Diagnosis:
     """Diagnose the gap between ``record`` and the ``nominal`` twin.
 
     Args:
@@ -136,6 +168,10 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         thresholds: override of :func:`load_thresholds`.
         effects: candidates to test (default all of :data:`~seat_twin.gap.library.EFFECTS`).
         seed: bootstrap seed.
+        recalibrate: re-calibrate the nuisance set (:data:`~seat_twin.gap.library.NUISANCE`,
+            log-multipliers of Ks, Cs, K1, C1, K2, C2, K3, C3) on the training part first, and
+            refit it jointly with every candidate (GAP-DX steps 1 and 4.2). The held-out gap
+            J₀ is then that of the re-calibrated baseline.
 
     Returns:
         :class:`Diagnosis`.
@@ -151,7 +187,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     if unknown:
         raise ParameterError(f'unknown effect(s) {unknown}; known: {list(EFFECTS)}')
     record.check()
-    thr = thresholds or load_thresholds()
+    thr = thresholds or load_thresholds(recalibrate)
     fs = record.fs_hz
     n = record.n
     n_hold = int(round(holdout * n))
@@ -170,12 +206,36 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
             bar.update(1)
 
     scales = W.channel_scales(record, nominal.body_mass_on_seat + nominal.seat_mass)
-    sim0 = predict(nominal, Augmentation(), record.floor_x, fs, names, record.floor_z)
-    tick('nominal')
+    ctx = build_context(nominal, record.slice(0, split), scales)
+    sim_nom = predict(nominal, Augmentation(), record.floor_x, fs, names, record.floor_z)
+    base: dict = {}
+    if recalibrate:
+        # GAP-DX step 1: re-calibrate what can plausibly be wrong before blaming physics
+        # restarted trust-region rounds until the training gap stops falling (< 0.5 %): the
+        # candidates get extra nuisance iterations in their joint refit, so an unconverged
+        # baseline would hand them a spurious reduction
+        base, j_prev = calibrate_nuisance(ctx, lambda nuis: Augmentation(nuis), {},
+                                          max_nfev=NUISANCE_MAX_NFEV)
+        for _round in range(3):
+            base2, j2 = calibrate_nuisance(ctx, lambda nuis: Augmentation(nuis), base,
+                                           max_nfev=NUISANCE_MAX_NFEV)
+            improved = j2 < j_prev * (1 - 0.005)
+            if j2 < j_prev:
+                base, j_prev = base2, j2
+            if not improved:
+                break
+        ctx.base = base
+    base_aug = Augmentation(dict(base))
+    sim0 = predict(nominal, base_aug, record.floor_x, fs, names, record.floor_z) if base \
+        else sim_nom
+    recal = {k: v / float(getattr(nominal, k.replace('.', '_'))) for k, v in base.items()}
+    timing['calibrate'] = time.perf_counter() - t_start
+    tick('calibrate')
 
-    # ---- WHERE (whole record: the nominal twin is not fitted, so no over-fitting here)
+    # ---- WHERE (whole record, re-calibrated baseline; nothing of the effects is fitted yet)
+    baseline = nominal.replace(**base) if base else nominal
     channels = W.channel_map(record, sim0, scales)
-    subsystem = W.subsystem_replay(record, nominal, sim0, scales)
+    subsystem = W.subsystem_replay(record, baseline, sim0, scales)
     if subsystem:
         for c, v in subsystem['per_channel'].items():
             channels[c]['human_replay_nmse'] = v
@@ -186,12 +246,11 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
              'segments': W.segment_map(record, sim0, scales, stroke),
              'levels': levels}
     ev = compute_evidence(record, sim0, scales, stroke, levels, subsystem)
-    timing['where'] = time.perf_counter() - t_start
+    timing['where'] = time.perf_counter() - t_start - timing['calibrate']
     tick('where')
 
-    # ---- WHICH: fit every candidate on the training part
+    # ---- WHICH: fit every candidate on the training part (then jointly with the nuisance set)
     t_fit = time.perf_counter()
-    ctx = build_context(nominal, record.slice(0, split), scales)
     fits: dict[str, Fit] = {}
     for eff in effects:
         if bar is not None:
@@ -203,13 +262,23 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         if f is not None:
             fits[eff] = f
         tick(eff)
+    if recalibrate:
+        # joint refit (effect + nuisance) for the contenders only: the JOINT_REFIT best by
+        # training gap (the others cannot win on the held-out part)
+        contenders = sorted(fits, key=lambda e: fits[e].train_j)[:JOINT_REFIT]
+        contenders += [e for e in STRUCTURAL if e in fits and e not in contenders]
+        for eff in contenders:
+            try:
+                fits[eff] = refit_jointly(ctx, fits[eff])
+            except ParameterError:
+                pass
     timing['fit'] = time.perf_counter() - t_fit
     timing['fit_simulations'] = ctx.n_evals
 
     # ---- score on the held-out part
     t_score = time.perf_counter()
     meas_h = {c: record.channels[c][hold] for c in names}
-    preds = {'nominal': sim0}
+    preds = {'nominal': sim0, 'uncalibrated': sim_nom}
     sq = {'nominal': np.stack([(meas_h[c] - sim0[c][hold]) ** 2 / scales[c] ** 2
                                for c in names])}
     for eff, f in fits.items():
@@ -217,6 +286,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         preds[eff] = pr
         sq[eff] = np.stack([(meas_h[c] - pr[c][hold]) ** 2 / scales[c] ** 2 for c in names])
     j0 = float(sq['nominal'].mean())
+    j_uncal = float(np.mean([W.nmse(meas_h[c], sim_nom[c][hold], scales[c]) for c in names]))
     boot, order = block_bootstrap(sq, scales, fs, seed=seed)
     cand = [k for k in order if k != 'nominal']
     ci = [order.index(k) for k in cand]
@@ -234,6 +304,9 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
             'confidence': float(np.mean(best_idx == k)),
             'p_improves': float(np.mean(boot[:, col] < boot[:, 0])),
             'train_gap': fits[eff].train_j,
+            'recalibrated': ({k: v / float(getattr(nominal, k.replace('.', '_')))
+                              for k, v in fits[eff].nuisance.items()}
+                             if fits[eff].nuisance is not None else recal),
             'evidence': ev.get(eff, {}).get('text', ''),
         })
     ranking.sort(key=lambda r: r['heldout_gap_after'])
@@ -275,11 +348,13 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     timing['total'] = time.perf_counter() - t_start
     return Diagnosis(
         verdict=verdict, culprit=culprit, ranking=ranking, where=where, evidence=ev,
-        subsystem=subsystem, heldout_j0=j0, thresholds=thr, timing_s=timing,
+        subsystem=subsystem, heldout_j0=j0, heldout_j_uncalibrated=j_uncal,
+        recalibrated=recal, thresholds=thr, timing_s=timing,
         record={'source': record.source, 'fs_hz': fs, 'duration_s': record.duration_s,
                 'channels': names, 'floor_z': record.floor_z is not None,
                 'train_s': split / fs, 'heldout_s': n_hold / fs, 'fit_fs_hz': ctx.fs_hz},
         fits=fits, predictions=preds, split=split)
 
 
-__all__ = ['Diagnosis', 'diagnose', 'load_thresholds', 'block_bootstrap', 'THRESHOLDS_FILE']
+__all__ = ['Diagnosis', 'diagnose', 'load_thresholds', 'store_thresholds', 'block_bootstrap',
+           'THRESHOLDS_FILE']

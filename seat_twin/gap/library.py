@@ -53,8 +53,13 @@ class FitContext:
     fs_hz: float
     chunks: list
     has_z: bool
+    base: dict = field(default_factory=dict)   # re-calibrated nuisance values (flat names)
     n_evals: int = 0
     _cache: dict = field(default_factory=dict)
+
+    def aug(self, overrides: dict | None = None, **kw) -> Augmentation:
+        """Augmentation on top of the re-calibrated baseline (``base``)."""
+        return Augmentation({**self.base, **(overrides or {})}, **kw)
 
     def sims(self, aug: Augmentation) -> list[dict]:
         key = aug.mechanical
@@ -145,6 +150,184 @@ def _clip(name: str, value: float) -> float:
     return float(min(max(value, lo), hi))
 
 
+# ------------------------------------------------------------------------- nuisance set
+#: parameters that can plausibly be wrong on any rig (GAP-DX step 1: log-multipliers of the
+#: suspension and body stiffness/damping, backrest included — an incomplete set turns their
+#: misfit into false alarms, note §4 run A)
+NUISANCE = ('suspension.stiffness', 'suspension.damping', 'body.k1', 'body.c1', 'body.k2',
+            'body.c2', 'backrest.k3', 'backrest.c3')
+NUISANCE_BOUND = 0.6        # |log multiplier| ≤ 0.6 (×0.55 … ×1.8)
+NUISANCE_PRIOR_SIGMA = 0.15  # weak prior: log-multiplier σ
+NUISANCE_PRIOR_WEIGHT = 5e-5  # J cost of a 1-σ deviation (a twentieth of a 3 % noise floor)
+
+
+def active_nuisance(p: TwinParams) -> list[str]:
+    """The nuisance parameters that act in configuration ``p``."""
+    out = []
+    for n in NUISANCE:
+        if n.startswith('suspension.') and p.suspension_locked:
+            continue
+        if n.startswith('backrest.') and not p.backrest_on:
+            continue
+        if n in ('body.k2', 'body.c2') and p.posture_backrest == 'whole':
+            continue
+        out.append(n)
+    return out
+
+
+def calibrate_nuisance(ctx: FitContext, make: Callable[[dict], Augmentation], start: dict,
+                       max_nfev: int = 6) -> tuple[dict, float]:
+    """Re-calibrate the nuisance set by output-error least squares on the training chunks
+    (``scipy.optimize.least_squares``, trf, bounded log-multipliers, weak Gaussian prior).
+
+    Args:
+        make: nuisance overrides (flat name -> value) -> augmentation to simulate.
+        start: starting nuisance values (flat names; missing = nominal).
+        max_nfev: iteration budget (finite-difference Jacobians are not counted by scipy).
+
+    Returns:
+        (nuisance overrides, training J).
+    """
+    names = active_nuisance(make(start).params(ctx.nominal))
+    if not names:
+        return dict(start), ctx.j(make(start))
+    nom = {n: float(getattr(ctx.nominal, n.replace('.', '_'))) for n in names}
+    names = [n for n in names if nom[n] > 0]
+    u0 = np.array([math.log(start.get(n, nom[n]) / nom[n]) for n in names])
+    u0 = np.clip(u0, -NUISANCE_BOUND + 1e-6, NUISANCE_BOUND - 1e-6)
+    n_t = sum(ch.floor_x.size - ch.skip for ch in ctx.chunks)
+    w = math.sqrt(NUISANCE_PRIOR_WEIGHT * n_t) / NUISANCE_PRIOR_SIGMA
+
+    def vals(u):
+        return {**start, **{n: nom[n] * math.exp(x) for n, x in zip(names, u)}}
+
+    def res(u):
+        return np.concatenate([ctx.residual(make(vals(u))), w * u])
+    try:
+        r = optimize.least_squares(res, u0, bounds=(-NUISANCE_BOUND, NUISANCE_BOUND),
+                                   diff_step=0.01, max_nfev=max_nfev, x_scale=0.1,
+                                   method='trf')
+        u = r.x
+    except (ValueError, np.linalg.LinAlgError):
+        u = u0
+    best = vals(u)
+    j = ctx.j(make(best))
+    j0 = ctx.j(make(vals(u0)))
+    if j0 <= j:
+        return vals(u0), j0
+    return best, j
+
+
+#: candidates that change the model's structure (posture): always refitted jointly, from the
+#: re-calibrated and from the configured nuisance values
+STRUCTURAL = ('backrest_contact', 'hands_on_wheel', 'feet_on_footrest')
+
+
+#: effect parameters searched in log (positive, scale-like); others linear
+_LOG_PARAMS = ('seat.mass', 'posture.footrest_mass', 'suspension.stroke',
+               'suspension.end_stop_stiffness', 'body.softening',
+               'suspension.friction_coefficient')
+
+
+def _effect_vector(aug: Augmentation, base: dict):
+    """Continuous effect parameters of ``aug`` as (x0, lower, upper, rebuild(x, nuis))."""
+    over = {k: v for k, v in aug.overrides.items() if k not in base}
+    keys = [k for k, v in over.items() if isinstance(v, float) and not isinstance(v, bool)]
+    x0, lo, hi = [], [], []
+    for k in keys:
+        spec = PARAMETERS[k]
+        v = over[k]
+        if k in _LOG_PARAMS:
+            floor = 1e-3 if k == 'suspension.friction_coefficient' else 1e-9
+            x0.append(math.log(max(v, floor)))
+            lo.append(math.log(max(spec.low or floor, floor)))
+            hi.append(math.log(spec.high))
+        else:
+            x0.append(v)
+            lo.append(spec.low if spec.low is not None else -1e9)
+            hi.append(spec.high if spec.high is not None else 1e9)
+    extra = []
+    if aug.vertical_gamma != 0.0:
+        extra.append('gamma')
+        x0.append(aug.vertical_gamma), lo.append(-1.5), hi.append(1.5)
+    if aug.delay is not None:
+        extra.append('delay')   # in ms, so that the finite-difference step is sub-ms
+        x0.append(aug.delay[1] * 1e3), lo.append(-DELAY_MAX_S * 1e3), hi.append(DELAY_MAX_S * 1e3)
+    if aug.gain is not None:
+        extra.append('gain')
+        x0.append(aug.gain[1]), lo.append(-5.0), hi.append(5.0)
+
+    def rebuild(x, nuis):
+        o = {**nuis, **over}
+        for k, v in zip(keys, x):
+            o[k] = _clip(k, math.exp(v) if k in _LOG_PARAMS else float(v))
+        rest = list(x[len(keys):])
+        g = rest.pop(0) if 'gamma' in extra else aug.vertical_gamma
+        d = (aug.delay[0], float(rest.pop(0)) * 1e-3) if 'delay' in extra else aug.delay
+        gn = (aug.gain[0], float(rest.pop(0))) if 'gain' in extra else aug.gain
+        return Augmentation(o, float(g), d, gn)
+    x0 = np.clip(np.array(x0, float), np.array(lo) + 1e-9, np.array(hi) - 1e-9)
+    return x0, np.array(lo, float), np.array(hi, float), rebuild
+
+
+def refit_jointly(ctx: FitContext, fit: 'Fit', max_nfev: int = 4) -> 'Fit':
+    """GAP-DX step 4.2: joint output-error least squares of the nuisance log-multipliers and
+    the effect's continuous parameters (``scipy.optimize.least_squares``, trf, bounds, weak
+    prior on the nuisance), from the candidate's fit on the re-calibrated baseline; posture
+    candidates (:data:`STRUCTURAL`) also from the configured nuisance values (the baseline was
+    calibrated in the wrong posture and absorbed part of it). Keeps the better training gap."""
+    aug = fit.augmentation
+    x_eff, lo_eff, hi_eff, rebuild = _effect_vector(aug, ctx.base)
+    names = active_nuisance(rebuild(x_eff, ctx.base).params(ctx.nominal))
+    nom = {n: float(getattr(ctx.nominal, n.replace('.', '_'))) for n in names}
+    names = [n for n in names if nom[n] > 0]
+    n_t = sum(ch.floor_x.size - ch.skip for ch in ctx.chunks)
+    w = math.sqrt(NUISANCE_PRIOR_WEIGHT * n_t) / NUISANCE_PRIOR_SIGMA
+    k = len(names)
+
+    def build(x):
+        nuis = {n: nom[n] * math.exp(u) for n, u in zip(names, x[:k])}
+        return rebuild(x[k:], {**ctx.base, **nuis})
+
+    def res(x):
+        return np.concatenate([ctx.residual(build(x)), w * x[:k]])
+
+    lo = np.concatenate([np.full(k, -NUISANCE_BOUND), lo_eff])
+    hi = np.concatenate([np.full(k, NUISANCE_BOUND), hi_eff])
+    starts = [np.array([math.log(ctx.base.get(n, nom[n]) / nom[n]) for n in names])]
+    if fit.effect in STRUCTURAL:
+        starts.append(np.zeros(k))
+    best_aug, best_j = aug, fit.train_j
+    for u0 in starts:
+        x0 = np.clip(np.concatenate([u0, x_eff]), lo + 1e-9, hi - 1e-9)
+        try:
+            r = optimize.least_squares(res, x0, bounds=(lo, hi), diff_step=0.01,
+                                       max_nfev=max_nfev * (2 if len(starts) > 1 else 1),
+                                       x_scale='jac', method='trf')
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        cand = build(r.x)
+        j = ctx.j(cand)
+        if j < best_j:
+            best_aug, best_j = cand, j
+    if best_aug is aug:
+        return fit
+    nuis = {n: best_aug.overrides[n] for n in names if n in best_aug.overrides}
+    params = {}
+    for key in fit.params:
+        if key in best_aug.overrides:
+            params[key] = best_aug.overrides[key]
+        elif key == 'gamma':
+            params[key] = best_aug.vertical_gamma
+        elif key == 'delay_s':
+            params[key] = best_aug.delay[1]
+        elif key == 'gain':
+            params[key] = best_aug.gain[1]
+        else:
+            params[key] = fit.params[key]
+    return Fit(fit.effect, best_aug, params, best_j, nuisance={**ctx.base, **nuis})
+
+
 # ------------------------------------------------------------------------- the candidates
 @dataclass
 class Fit:
@@ -154,6 +337,7 @@ class Fit:
     augmentation: Augmentation
     params: dict
     train_j: float
+    nuisance: dict | None = None   # re-calibrated baseline it was fitted on (None: ctx.base)
 
 
 def fit_slide_friction(ctx: FitContext) -> Fit:
@@ -161,7 +345,7 @@ def fit_slide_friction(ctx: FitContext) -> Fit:
     name = 'suspension.friction_coefficient'
     mu0 = ctx.nominal.suspension_friction_coefficient
     grid = [0.0] + [mu0 * f for f in (0.25, 0.5, 0.75, 1.35, 2.0, 3.0, 4.5)] + [0.01, 0.2]
-    mk = lambda v: Augmentation({name: _clip(name, v)})  # noqa: E731
+    mk = lambda v: ctx.aug({name: _clip(name, v)})  # noqa: E731
     v, j = _fit_scalar(ctx, mk, grid, 0.0, 1.0)
     return Fit('slide_friction', mk(v), {name: _clip(name, v)}, j)
 
@@ -172,7 +356,7 @@ def fit_end_stop(ctx: FitContext) -> Fit:
     d0, k0 = p.suspension_stroke, max(p.suspension_end_stop_stiffness, 1.0)
 
     def mk(d, k):
-        return Augmentation({'suspension.stroke': _clip('suspension.stroke', d),
+        return ctx.aug({'suspension.stroke': _clip('suspension.stroke', d),
                              'suspension.end_stop_stiffness':
                                  _clip('suspension.end_stop_stiffness', k)})
     best = (math.inf, d0, k0)
@@ -195,7 +379,8 @@ def fit_end_stop(ctx: FitContext) -> Fit:
     if not j < best[0]:
         j, d, k = best
     aug = mk(d, k)
-    return Fit('end_stop', aug, dict(aug.overrides), j)
+    return Fit('end_stop', aug, {k: aug.overrides[k] for k in
+                                 ('suspension.stroke', 'suspension.end_stop_stiffness')}, j)
 
 
 def fit_body_softening(ctx: FitContext) -> Fit:
@@ -204,7 +389,7 @@ def fit_body_softening(ctx: FitContext) -> Fit:
     s0 = ctx.nominal.body_softening
     grid = [0.0] + [10.0 ** e for e in np.arange(3.0, 8.01, 0.5)]
     grid = [g for g in grid if abs(g - s0) > 1e-9 * max(1.0, s0)]
-    mk = lambda v: Augmentation({name: _clip(name, v)})  # noqa: E731
+    mk = lambda v: ctx.aug({name: _clip(name, v)})  # noqa: E731
     js = [ctx.j(mk(g)) for g in grid]
     i = int(np.argmin(js))
     v, j = grid[i], js[i]
@@ -228,7 +413,7 @@ def fit_backrest_contact(ctx: FitContext) -> Fit | None:
             continue
         if posture == 'lumbar' and p.backrest_transferred_mass >= p.body_upper_mass:
             continue
-        aug = Augmentation({'posture.backrest': posture})
+        aug = ctx.aug({'posture.backrest': posture})
         j = ctx.j(aug)
         if best is None or j < best.train_j:
             best = Fit('backrest_contact', aug, {'posture.backrest': posture}, j)
@@ -241,7 +426,7 @@ def fit_hands_on_wheel(ctx: FitContext) -> Fit | None:
     val = not p.posture_hands_on_wheel
     if val and p.posture_backrest == 'whole':
         return None
-    aug = Augmentation({'posture.hands_on_wheel': val})
+    aug = ctx.aug({'posture.hands_on_wheel': val})
     return Fit('hands_on_wheel', aug, {'posture.hands_on_wheel': val}, ctx.j(aug))
 
 
@@ -250,22 +435,22 @@ def fit_feet_on_footrest(ctx: FitContext) -> Fit:
     p = ctx.nominal
     val = not p.posture_feet_on_footrest
     if not val:
-        aug = Augmentation({'posture.feet_on_footrest': False})
-        return Fit('feet_on_footrest', aug, dict(aug.overrides), ctx.j(aug))
+        aug = ctx.aug({'posture.feet_on_footrest': False})
+        return Fit('feet_on_footrest', aug, {'posture.feet_on_footrest': False}, ctx.j(aug))
     name = 'posture.footrest_mass'
 
     def mk(m):
-        return Augmentation({'posture.feet_on_footrest': True, name: _clip(name, m)})
+        return ctx.aug({'posture.feet_on_footrest': True, name: _clip(name, m)})
     m, j = _fit_scalar(ctx, mk, [1.0, 3.0, 5.0, 7.0, 10.0, 15.0, 22.0], 0.2, 30.0)
-    aug = mk(m)
-    return Fit('feet_on_footrest', aug, dict(aug.overrides), j)
+    return Fit('feet_on_footrest', mk(m), {'posture.feet_on_footrest': True,
+                                           name: _clip(name, m)}, j)
 
 
 def fit_seat_mass(ctx: FitContext) -> Fit:
     """Mass M0 [kg] of the suspension's mobile part (log-scale search, ×0.2-×4)."""
     name = 'seat.mass'
     m0 = ctx.nominal.seat_mass
-    mk = lambda m: Augmentation({name: _clip(name, m)})  # noqa: E731
+    mk = lambda m: ctx.aug({name: _clip(name, m)})  # noqa: E731
     grid = [m0 * f for f in (0.3, 0.5, 0.7, 0.85, 1.2, 1.45, 1.8, 2.4, 3.2)]
     m, j = _fit_scalar(ctx, mk, grid, 0.2 * m0, 4.0 * m0, log=True)
     return Fit('seat_mass', mk(m), {name: _clip(name, m)}, j)
@@ -275,7 +460,7 @@ def fit_damper_asymmetry(ctx: FitContext) -> Fit:
     """Damper asymmetry a: Cs(1+a) extending forward, Cs(1−a) backward."""
     name = 'suspension.damping_asymmetry'
     a0 = ctx.nominal.suspension_damping_asymmetry
-    mk = lambda a: Augmentation({name: _clip(name, a)})  # noqa: E731
+    mk = lambda a: ctx.aug({name: _clip(name, a)})  # noqa: E731
     grid = [a0 + d for d in (-0.8, -0.5, -0.3, -0.15, -0.07, 0.07, 0.15, 0.3, 0.5, 0.8)]
     a, j = _fit_scalar(ctx, mk, grid, -0.95, 0.95)
     return Fit('damper_asymmetry', mk(a), {name: _clip(name, a)}, j)
@@ -285,7 +470,7 @@ def _per_channel_j(ctx: FitContext, out_by_chunk: list[dict], c: str) -> float:
     """Training J when only channel ``c`` changes (the others as the nominal)."""
     num = 0.0
     cnt = 0
-    nom = ctx.sims(Augmentation())
+    nom = ctx.sims(ctx.aug())
     for ch, sim, out in zip(ctx.chunks, nom, out_by_chunk):
         for k in ctx.names:
             y = out[k] if k == c else sim[k]
@@ -297,7 +482,7 @@ def _per_channel_j(ctx: FitContext, out_by_chunk: list[dict], c: str) -> float:
 def fit_sensor_delay(ctx: FitContext) -> Fit:
     """Time shift τ [s] of one channel (measured = twin(t − τ)), channel enumerated, τ by a
     1-sample grid over ±80 ms then bounded refinement (note §2: phase linear in f)."""
-    nom = ctx.sims(Augmentation())
+    nom = ctx.sims(ctx.aug())
     best = None
     taus = np.arange(-DELAY_MAX_S, DELAY_MAX_S + 1e-12, 1.0 / ctx.fs_hz)
     for c in ctx.names:
@@ -313,13 +498,13 @@ def fit_sensor_delay(ctx: FitContext) -> Fit:
         if best is None or j < best[0]:
             best = (j, c, tau)
     j, c, tau = best
-    return Fit('sensor_delay', Augmentation(delay=(c, tau)), {'channel': c, 'delay_s': tau}, j)
+    return Fit('sensor_delay', ctx.aug(delay=(c, tau)), {'channel': c, 'delay_s': tau}, j)
 
 
 def fit_sensor_gain(ctx: FitContext) -> Fit:
     """Calibration factor g [1] of one channel (measured = g × twin), least squares per
     channel in closed form, channel enumerated (note §2: constant magnitude ratio)."""
-    nom = ctx.sims(Augmentation())
+    nom = ctx.sims(ctx.aug())
     best = None
     for c in ctx.names:
         num = sum(float(np.dot(ch.meas[c][ch.skip:], s[c][ch.skip:]))
@@ -334,14 +519,14 @@ def fit_sensor_gain(ctx: FitContext) -> Fit:
     if best is None:
         return None
     j, c, g = best
-    return Fit('sensor_gain', Augmentation(gain=(c, g)), {'channel': c, 'gain': g}, j)
+    return Fit('sensor_gain', ctx.aug(gain=(c, g)), {'channel': c, 'gain': g}, j)
 
 
 def fit_vertical_coupling(ctx: FitContext) -> Fit | None:
     """Cross-axis gain γ [1]: fore-and-aft input a_x + γ a_z (needs the floor's z channel)."""
     if not ctx.has_z:
         return None
-    mk = lambda g: Augmentation(vertical_gamma=float(g))  # noqa: E731
+    mk = lambda g: ctx.aug(vertical_gamma=float(g))  # noqa: E731
     grid = (-0.8, -0.4, -0.2, -0.1, -0.04, 0.04, 0.1, 0.2, 0.4, 0.8)
     g, j = _fit_scalar(ctx, mk, grid, -1.5, 1.5)
     return Fit('vertical_coupling', mk(g), {'gamma': g}, j)
@@ -362,4 +547,5 @@ FITTERS: dict[str, Callable[[FitContext], Fit | None]] = {
 }
 assert tuple(FITTERS) == EFFECTS
 
-__all__ = ['EFFECTS', 'FITTERS', 'Fit', 'FitContext', 'build_context']
+__all__ = ['EFFECTS', 'FITTERS', 'Fit', 'FitContext', 'build_context', 'NUISANCE',
+           'calibrate_nuisance', 'refit_jointly', 'active_nuisance']

@@ -38,8 +38,13 @@ def summary(d) -> str:
     else:
         L.append(f"VERDICT: unexplained - held-out gap {d.heldout_j0:.4f} but no library effect "
                  f"reduces it by {d.thresholds['g_min']:.0%} with P >= {d.thresholds['p_min']}")
+    if d.recalibrated:
+        L.append('baseline = nominal re-calibrated on the training part: ' + ', '.join(
+            f'{k} x{v:.3f}' for k, v in d.recalibrated.items())
+                 + f'; held-out gap nominal {d.heldout_j_uncalibrated:.4f} -> baseline '
+                 f'{d.heldout_j0:.4f}')
     L.append('')
-    L.append('WHERE (whole record, nominal twin)')
+    L.append('WHERE (whole record, baseline twin)')
     for c, v in d.where['channels'].items():
         if c.startswith('SEAT'):
             continue
@@ -160,7 +165,7 @@ def write_report(d, record, out_dir: str | Path) -> list[Path]:
                            squeeze=False)
     for a, c in zip(ax[:, 0], chans):
         a.plot(t[span], record.channels[c][hold][span], 'k', lw=1.0, label='measured')
-        a.plot(t[span], d.predictions['nominal'][c][hold][span], 'tab:red', lw=0.8,
+        a.plot(t[span], d.predictions['uncalibrated'][c][hold][span], 'tab:red', lw=0.8,
                label='nominal twin')
         if best in d.predictions:
             a.plot(t[span], d.predictions[best][c][hold][span], 'tab:blue', lw=0.8, ls='--',

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from fractions import Fraction
 from functools import lru_cache
 
 import numpy as np
@@ -37,6 +38,10 @@ FLOOR_NOISE_FRACTION = 0.02
 ABS_NOISE = {'seat_frame_accel': 0.003, 'seat_accel': 0.003, 'backrest_accel': 0.003,
              'travel': 2e-5, 'seat_force': 0.3, 'backrest_force': 0.3}
 MIN_EFFECT_J = 0.006
+#: rig parameters randomised (log-normal) around the nominal when ``randomise`` > 0: the
+#: rig's "true" nominal values differ from the configured ones (research note §4, run B)
+RANDOMISED = ('suspension.stiffness', 'suspension.damping', 'body.k1', 'body.c1', 'body.k2',
+              'body.c2', 'backrest.k3', 'backrest.c3')
 FS_HZ = 500.0
 
 
@@ -50,8 +55,8 @@ class Trial:
 
 @lru_cache(maxsize=1)
 def excitation_pool() -> tuple[tuple[str, np.ndarray, np.ndarray], ...]:
-    """Bundled recordings as (name, a_x, a_z) at 500 Hz [m/s²] (the 250 Hz quarry cycle
-    resampled by 2, polyphase)."""
+    """Bundled recordings as (name, a_x, a_z) at 500 Hz [m/s²] (those at other rates
+    resampled, polyphase)."""
     from scipy import signal
 
     from seat_twin.bags.io import read_many
@@ -65,10 +70,10 @@ def excitation_pool() -> tuple[tuple[str, np.ndarray, np.ndarray], ...]:
         sx, sz = read_many(path, [('/floor/accel', 'accel.linear.x'),
                                   ('/floor/accel', 'accel.linear.z')])
         x, z = sx.values, sz.values
-        q = FS_HZ / sx.fs_hz
-        if abs(q - 1) > 1e-6:
-            up = int(round(q))
-            x, z = signal.resample_poly(x, up, 1), signal.resample_poly(z, up, 1)
+        ratio = Fraction(FS_HZ / sx.fs_hz).limit_denominator(1000)
+        if ratio != 1:
+            up, down = ratio.numerator, ratio.denominator
+            x, z = signal.resample_poly(x, up, down), signal.resample_poly(z, up, down)
         out.append((name, x, z))
     if not out:
         raise FileNotFoundError(f'no bundled floor recording found in {bags_dir()}')
@@ -179,11 +184,20 @@ def _clean_gap(y: dict, y0: dict) -> float:
 
 def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float = 90.0,
                p_none: float = 0.2, effect: str | None = None,
-               channels: list[str] | None = None, fs_hz: float | None = None) -> Trial:
+               channels: list[str] | None = None, fs_hz: float | None = None,
+               randomise: float = 0.0) -> Trial:
     """Draw one validation trial (module docstring). ``effect``/``channels``/``fs_hz`` force
     the draw (tests); otherwise the effect is uniform over :data:`TRUTH_EFFECTS` with
-    ``p_none`` for none, all channels are recorded, and fs is 250 or 500 Hz."""
+    ``p_none`` for none, all channels are recorded, and fs is 250 or 500 Hz. ``randomise``
+    σ > 0 draws the rig's parameters :data:`RANDOMISED` log-normally (σ of the log) around
+    ``nominal``; the diagnoser still gets ``nominal``."""
     channels = list(channels or CHANNELS)
+    nominal_cfg = nominal
+    multipliers = {}
+    if randomise > 0:
+        multipliers = {n: float(math.exp(rng.normal(0.0, randomise))) for n in RANDOMISED}
+        nominal = nominal.replace(**{n: getattr(nominal, n.replace('.', '_')) * m
+                                     for n, m in multipliers.items()})
     if effect is None:
         effect = 'none' if rng.random() < p_none else TRUTH_EFFECTS[rng.integers(len(TRUTH_EFFECTS))]
     fs = fs_hz or (FS_HZ if rng.random() < 0.5 else FS_HZ / 2)
@@ -210,7 +224,10 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
     fx = ax + rng.normal(0.0, FLOOR_NOISE_FRACTION * float(np.std(ax)), ax.size)
     fz = az + rng.normal(0.0, FLOOR_NOISE_FRACTION * float(np.std(az)) + 1e-4, az.size)
     rec = RigRecord(fs, fx, fz, noisy, t0_ns=1_136_073_600 * 10 ** 9, source='truth trial')
-    info.update({'clean_gap': jc, 'fs_hz': fs})
+    info.update({'clean_gap': jc, 'fs_hz': fs, 'multipliers': multipliers,
+                 'clean_nuisance_gap': _clean_gap(y0, truth_outputs(nominal_cfg, {}, ax, az, fs,
+                                                                     channels))
+                 if multipliers else 0.0})
     return Trial(rec, effect, spec, info)
 
 

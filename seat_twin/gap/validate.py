@@ -22,6 +22,7 @@ import numpy as np
 from seat_twin.gap.library import EFFECTS
 
 VERDICT_COLUMNS = list(EFFECTS) + ['none', 'unexplained']
+RANDOMISE = 0.1   # default σ (log) of the rig's stiffness/damping around the nominal
 
 
 def _nominal_yaml(path: Path, flat: dict) -> None:
@@ -38,8 +39,9 @@ def _nominal_yaml(path: Path, flat: dict) -> None:
 
 
 def run_trial(args: tuple) -> dict:
-    """One trial: (seed, index, duration_s, p_none, thresholds or None, effect or None)."""
-    seed, index, duration_s, p_none, thresholds, effect = args
+    """One trial: (seed, index, duration_s, p_none, thresholds or None, effect or None,
+    randomise σ, recalibrate)."""
+    seed, index, duration_s, p_none, thresholds, effect, randomise, recalibrate = args
     from seat_twin.gap.diagnose import diagnose
     from seat_twin.gap.rig import load_rig_bag, write_rig_bag
     from seat_twin.gap.truth import make_trial, truth_label
@@ -48,19 +50,24 @@ def run_trial(args: tuple) -> dict:
     rng = np.random.default_rng([seed, index])
     nominal = TwinParams()
     t0 = time.perf_counter()
-    trial = make_trial(rng, nominal, duration_s, p_none=p_none, effect=effect)
+    trial = make_trial(rng, nominal, duration_s, p_none=p_none, effect=effect,
+                       randomise=randomise)
     with tempfile.TemporaryDirectory(prefix='gap_trial_') as tmp:
         bag = write_rig_bag(Path(tmp) / 'rig', trial.record)
         pfile = Path(tmp) / 'twin.yaml'
         _nominal_yaml(pfile, nominal.to_flat())
         t1 = time.perf_counter()
         rec = load_rig_bag(bag)
-        d = diagnose(rec, params_from_file(pfile), progress=False, thresholds=thresholds)
+        d = diagnose(rec, params_from_file(pfile), progress=False, thresholds=thresholds,
+                     recalibrate=recalibrate)
     top = d.ranking[0] if d.ranking else None
     true_rank = next((r for r in d.ranking if r['effect'] == trial.effect), None)
     return {
         'index': index, 'truth': trial.effect, 'truth_params': truth_label(trial.truth),
         'clean_gap': trial.info['clean_gap'], 'fs_hz': trial.info['fs_hz'],
+        'multipliers': trial.info['multipliers'],
+        'clean_nuisance_gap': trial.info['clean_nuisance_gap'],
+        'heldout_gap_uncalibrated': d.heldout_j_uncalibrated,
         'windows': trial.info['windows'],
         'verdict': d.verdict, 'culprit': d.culprit,
         'predicted': d.culprit if d.verdict == 'effect' else d.verdict,
@@ -132,18 +139,26 @@ def summarise(results: list[dict]) -> dict:
 
 def validate(trials: int, seed: int, *, duration_s: float = 90.0, p_none: float = 0.2,
              workers: int | None = None, progress: bool = True,
-             thresholds: dict | None = None) -> dict:
-    """Run ``trials`` trials (seed ``seed``) and return the summary (+ ``results``)."""
+             thresholds: dict | None = None, randomise: float = RANDOMISE,
+             recalibrate: bool = True) -> dict:
+    """Run ``trials`` trials (seed ``seed``) and return the summary (+ ``results``).
+
+    ``randomise``: σ of the log-normal draw of the rig's stiffness/damping around the
+    nominal (0: the rig is nominal apart from the effect); ``recalibrate``: the diagnoser
+    re-calibrates its nuisance set."""
     workers = workers or min(2, os.cpu_count() or 1)
-    jobs = [(seed, i, duration_s, p_none, thresholds, None) for i in range(trials)]
+    jobs = [(seed, i, duration_s, p_none, thresholds, None, randomise, recalibrate)
+            for i in range(trials)]
     res = _run_many(jobs, workers, progress, 'gap validate')
     out = summarise(res)
-    out.update({'seed': seed, 'duration_s': duration_s, 'p_none': p_none, 'results': res})
+    out.update({'seed': seed, 'duration_s': duration_s, 'p_none': p_none,
+                'randomise': randomise, 'recalibrate': recalibrate, 'results': res})
     return out
 
 
 def calibrate(trials: int, seed: int, *, duration_s: float = 90.0, workers: int | None = None,
-              progress: bool = True, write: str | Path | None = None) -> dict:
+              progress: bool = True, write: str | Path | None = None,
+              randomise: float = RANDOMISE, recalibrate: bool = True) -> dict:
     """Set the thresholds from ``trials`` null trials (truth = nominal + noise):
 
     - ``g_min`` = max(0.03, 2 × the largest best-candidate held-out reduction seen) — a
@@ -155,7 +170,8 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0, workers: int 
     """
     workers = workers or min(2, os.cpu_count() or 1)
     big = {'g_min': 1e9, 'p_min': 1.0, 'j_none': 1e9}   # never decide: collect raw numbers
-    jobs = [(seed, i, duration_s, 1.0, big, 'none') for i in range(trials)]
+    jobs = [(seed, i, duration_s, 1.0, big, 'none', randomise, recalibrate)
+            for i in range(trials)]
     res = _run_many(jobs, workers, progress, 'gap calibrate')
     best = np.array([r['top_reduction'] for r in res])
     j0 = np.array([r['heldout_gap_before'] for r in res])
@@ -164,8 +180,10 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0, workers: int 
         'p_min': 0.95,
         'j_none': float(3.0 * np.quantile(j0, 0.95)),
         'provenance': {
-            'command': f'seat-twin gap validate --calibrate --trials {trials} --seed {seed}',
+            'command': f'seat-twin gap validate --calibrate --trials {trials} --seed {seed} '
+                       f'--randomise {randomise}' + ('' if recalibrate else ' --no-recalibrate'),
             'null_trials': trials, 'seed': seed, 'duration_s': duration_s,
+            'randomise': randomise, 'recalibrate': recalibrate,
             'best_reduction_max': float(best.max()),
             'best_reduction_p95': float(np.quantile(best, 0.95)),
             'j0_p95': float(np.quantile(j0, 0.95)), 'j0_max': float(j0.max()),
@@ -175,7 +193,8 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0, workers: int 
         },
     }
     if write:
-        Path(write).write_text(json.dumps(thr, indent=2) + '\n')
+        from seat_twin.gap.diagnose import store_thresholds
+        store_thresholds(thr, recalibrate, write)
     return {'thresholds': thr, 'results': res}
 
 
