@@ -67,7 +67,7 @@ class LaunchOptions:
     drain_timeout_s: float = 60.0
     run_timeout_s: float | None = None        # overall limit of the data phase (None: bag-based)
     quiet_s: float = 2.0
-    sigint_timeout_s: float = 5.0
+    sigint_timeout_s: float = 10.0
     sigterm_timeout_s: float = 3.0
     echo_logs: bool = False                   # node logs also to stderr
 
@@ -383,6 +383,15 @@ class GraphLauncher:
             self._wait(lambda: int(self.watcher.status.get('twin: input', {}).get(
                 'block_subscribers', 0) or 0) >= want_block, o.startup_timeout_s,
                 'twin/block subscribers matched (twin diagnostics)')
+            rec = self.watcher.recorder
+            if rec is not None and 'excitation' in cmds:
+                # the (paused) excitation's topics that are recorded: matched by the recorder
+                # before the first sample, or the recording would miss the first messages
+                published = ['/rig/floor_accel'] if o.rig else \
+                    ['/excitation/block'] + (['/excitation'] if self.per_sample else [])
+                exc_topics = [t for t in published if t in rec.topics]
+                self._wait(lambda: all(rec.publisher_count(t) >= 1 for t in exc_topics),
+                           o.startup_timeout_s, f'recorder matched {exc_topics}')
             self._mark('connected')
             self.watcher.spin(0.3)
             t_data = time.monotonic()

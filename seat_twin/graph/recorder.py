@@ -114,6 +114,11 @@ class BagRecorder:
             self._subs[topic] = holder['sub']
         return [t for t in self.topics if t not in self._subs]
 
+    def publisher_count(self, topic: str) -> int:
+        """Publishers matched by the recorder's subscription of ``topic`` (0 if none)."""
+        sub = self._subs.get(topic if topic.startswith('/') else '/' + topic)
+        return sub.get_publisher_count() if sub is not None else 0
+
     def _write(self, topic: str, raw: bytes, sub=None) -> None:
         if self._closed:
             return
