@@ -120,7 +120,7 @@ def test_cli_json_and_report(tmp_path, capsys):
     bag = write_rig_bag(tmp_path / 'rig', trial.record)
     rep = tmp_path / 'report'
     assert main(['gap', '--bag', str(bag), '--json', '--report', str(rep),
-                 '--no-progress']) == 0
+                 '--no-progress', '--no-recalibrate']) == 0
     captured = capsys.readouterr()
     obj = json.loads(captured.out)
     assert list(obj) == ['verdict', 'culprit', 'ranking', 'where']

@@ -273,48 +273,61 @@ def _effect_vector(aug: Augmentation, base: dict):
 def refit_jointly(ctx: FitContext, fit: 'Fit', max_nfev: int = 4) -> 'Fit':
     """GAP-DX step 4.2: joint output-error least squares of the nuisance log-multipliers and
     the effect's continuous parameters (``scipy.optimize.least_squares``, trf, bounds, weak
-    prior on the nuisance), from the candidate's fit on the re-calibrated baseline; posture
-    candidates (:data:`STRUCTURAL`) also from the configured nuisance values (the baseline was
-    calibrated in the wrong posture and absorbed part of it). Keeps the better training gap."""
+    prior on the nuisance) from two starts: the candidate fitted on the re-calibrated
+    baseline, and the candidate fitted on the configured values (the baseline's
+    re-calibration may have absorbed part of the effect, e.g. Ks raised to mimic friction).
+    Posture candidates (:data:`STRUCTURAL`) get twice the budget. Keeps the best training
+    gap (the fit itself when nothing improves)."""
     aug = fit.augmentation
-    x_eff, lo_eff, hi_eff, rebuild = _effect_vector(aug, ctx.base)
-    names = active_nuisance(rebuild(x_eff, ctx.base).params(ctx.nominal))
-    nom = {n: float(getattr(ctx.nominal, n.replace('.', '_'))) for n in names}
-    names = [n for n in names if nom[n] > 0]
-    n_t = sum(ch.floor_x.size - ch.skip for ch in ctx.chunks)
-    w = math.sqrt(NUISANCE_PRIOR_WEIGHT * n_t) / NUISANCE_PRIOR_SIGMA
-    k = len(names)
-
-    def build(x):
-        nuis = {n: nom[n] * math.exp(u) for n, u in zip(names, x[:k])}
-        return rebuild(x[k:], {**ctx.base, **nuis})
-
-    def res(x):
-        return np.concatenate([ctx.residual(build(x)), w * x[:k]])
-
-    lo = np.concatenate([np.full(k, -NUISANCE_BOUND), lo_eff])
-    hi = np.concatenate([np.full(k, NUISANCE_BOUND), hi_eff])
-    starts = [np.array([math.log(ctx.base.get(n, nom[n]) / nom[n]) for n in names])]
-    if fit.effect in STRUCTURAL:
-        starts.append(np.zeros(k))
+    # start 1: the candidate fitted on the re-calibrated baseline
+    starts = [(dict(ctx.base), fit)]
+    if ctx.base:
+        # start 2: the candidate fitted on the configured (nominal) values — the baseline's
+        # re-calibration may have absorbed the effect and sit in the wrong valley
+        old = ctx.base
+        ctx.base = {}
+        try:
+            fit_nom = FITTERS[fit.effect](ctx)
+        finally:
+            ctx.base = old
+        if fit_nom is not None:
+            starts.append(({}, fit_nom))
     best_aug, best_j = aug, fit.train_j
-    for u0 in starts:
+    for base0, f0 in starts:
+        x_eff, lo_eff, hi_eff, rebuild = _effect_vector(f0.augmentation, base0)
+        names = active_nuisance(rebuild(x_eff, base0).params(ctx.nominal))
+        nom = {n: float(getattr(ctx.nominal, n.replace('.', '_'))) for n in names}
+        names = [n for n in names if nom[n] > 0]
+        n_t = sum(ch.floor_x.size - ch.skip for ch in ctx.chunks)
+        w = math.sqrt(NUISANCE_PRIOR_WEIGHT * n_t) / NUISANCE_PRIOR_SIGMA
+        k = len(names)
+
+        def build(x, names=names, nom=nom, k=k, rebuild=rebuild, base0=base0):
+            nuis = {n: nom[n] * math.exp(u) for n, u in zip(names, x[:k])}
+            return rebuild(x[k:], {**base0, **nuis})
+
+        def res(x, build=build, w=w, k=k):
+            return np.concatenate([ctx.residual(build(x)), w * x[:k]])
+
+        lo = np.concatenate([np.full(k, -NUISANCE_BOUND), lo_eff])
+        hi = np.concatenate([np.full(k, NUISANCE_BOUND), hi_eff])
+        u0 = np.array([math.log(base0.get(n, nom[n]) / nom[n]) for n in names])
         x0 = np.clip(np.concatenate([u0, x_eff]), lo + 1e-9, hi - 1e-9)
+        nfev = max_nfev * (2 if fit.effect in STRUCTURAL else 1)
         try:
             r = optimize.least_squares(res, x0, bounds=(lo, hi), diff_step=0.01,
-                                       max_nfev=max_nfev * (2 if len(starts) > 1 else 1),
-                                       x_scale='jac', method='trf')
+                                       max_nfev=nfev, x_scale='jac', method='trf')
         except (ValueError, np.linalg.LinAlgError):
             continue
         cand = build(r.x)
         j = ctx.j(cand)
         if j < best_j:
-            best_aug, best_j = cand, j
+            best_aug, best_j, best_fit = cand, j, f0
     if best_aug is aug:
         return fit
-    nuis = {n: best_aug.overrides[n] for n in names if n in best_aug.overrides}
+    nuis = {n: best_aug.overrides[n] for n in NUISANCE if n in best_aug.overrides}
     params = {}
-    for key in fit.params:
+    for key in best_fit.params:
         if key in best_aug.overrides:
             params[key] = best_aug.overrides[key]
         elif key == 'gamma':
@@ -324,8 +337,8 @@ def refit_jointly(ctx: FitContext, fit: 'Fit', max_nfev: int = 4) -> 'Fit':
         elif key == 'gain':
             params[key] = best_aug.gain[1]
         else:
-            params[key] = fit.params[key]
-    return Fit(fit.effect, best_aug, params, best_j, nuisance={**ctx.base, **nuis})
+            params[key] = best_fit.params[key]
+    return Fit(fit.effect, best_aug, params, best_j, nuisance=nuis)
 
 
 # ------------------------------------------------------------------------- the candidates
