@@ -17,27 +17,19 @@ import argparse
 import json
 import platform
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / 'bench'))
 
+from _timing import best_of  # noqa: E402
 from seat_twin.design import DesignConditions, design_diagram, evaluate_constraints  # noqa: E402
 from seat_twin.model import default_params  # noqa: E402
 
 LIMIT_S = 1.0
-
-
-def _best(fn, repeat: int) -> float:
-    best = float('inf')
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def run(n: int = 200, repeat: int = 5) -> dict:
@@ -50,9 +42,9 @@ def run(n: int = 200, repeat: int = 5) -> dict:
     a = rng.standard_normal((3 * n * n, 3, 3)) + 1j * rng.standard_normal((3 * n * n, 3, 3))
     a += 6 * np.eye(3)
     b = rng.standard_normal((3 * n * n, 3, 1)) + 0j
-    constraints_s = _best(lambda: evaluate_constraints(p, ks[:, None], cs[None, :], cond), repeat)
-    diagram_s = _best(lambda: design_diagram(p, ks, cs, cond), repeat)
-    baseline_s = _best(lambda: np.linalg.solve(a, b), repeat)
+    constraints_s = best_of(lambda: evaluate_constraints(p, ks[:, None], cs[None, :], cond), repeat)
+    diagram_s = best_of(lambda: design_diagram(p, ks, cs, cond), repeat)
+    baseline_s = best_of(lambda: np.linalg.solve(a, b), repeat)
     d = design_diagram(p, ks, cs, cond)
     return {
         'benchmark': 'design_grid',

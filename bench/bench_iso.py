@@ -21,7 +21,6 @@ import argparse
 import json
 import platform
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -30,18 +29,11 @@ from scipy import signal
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / 'bench'))
 
+from _timing import best_of  # noqa: E402
 from seat_twin.iso2631 import (RollingSeat, RunningRms, WeightingFilter,  # noqa: E402
                                digital_sos)
-
-
-def _best(fn, repeat: int) -> float:
-    best = float('inf')
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
 
 
 def run(fs_hz: float = 1000.0, duration_s: float = 600.0, chunk: int = 100,
@@ -77,11 +69,11 @@ def run(fs_hz: float = 1000.0, duration_s: float = 600.0, chunk: int = 100,
             rs.update(base_b[i:i + chunk], seat_b[i:i + chunk], back_b[i:i + chunk])
 
     times = {
-        'baseline_sosfilt': _best(baseline, repeat),
-        'baseline_sosfilt_chunked': _best(baseline_chunked, repeat),
-        'weighting_running_rms': _best(ours, repeat),
-        'weighting_running_rms_chunked': _best(ours_chunked, repeat),
-        'rolling_seat_chunked': _best(rolling_seat_chunked, max(1, repeat // 2)),
+        'baseline_sosfilt': best_of(baseline, repeat),
+        'baseline_sosfilt_chunked': best_of(baseline_chunked, repeat),
+        'weighting_running_rms': best_of(ours, repeat),
+        'weighting_running_rms_chunked': best_of(ours_chunked, repeat),
+        'rolling_seat_chunked': best_of(rolling_seat_chunked, max(1, repeat // 2)),
     }
     rate = {k: n / v for k, v in times.items()}
     return {

@@ -33,36 +33,19 @@ import scipy
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / 'bench'))
 sys.path.insert(0, str(ROOT / 'test'))
 
 import numba  # noqa: E402
 
 from reference_ivp import RideSignal, reference_response  # noqa: E402
+from _timing import best_of  # noqa: E402
 from seat_twin.model import default_params  # noqa: E402
 from seat_twin.model.stepper import TwinStepper, simulate  # noqa: E402
 
 PARAMS = {'suspension.damping_asymmetry': 0.2, 'suspension.end_stop_damping': 300.0}
 TARGET_RT = 2000.0
 TARGET_SINGLE_US = 50.0
-
-
-def _best(fn, repeat: int) -> float:
-    best = float('inf')
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
-def _best_cpu(fn, repeat: int) -> float:
-    """Best process CPU time [s] (less sensitive than wall time to other loads)."""
-    best = float('inf')
-    for _ in range(repeat):
-        t0 = time.process_time()
-        fn()
-        best = min(best, time.process_time() - t0)
-    return best
 
 
 def _ride(duration_s: float) -> RideSignal:
@@ -81,8 +64,8 @@ def run(fs_hz: float = 1000.0, duration_s: float = 600.0, single_s: float = 30.0
     TwinStepper(p, fs_hz)                                   # compile / load the cache
 
     # --- offline, whole record
-    t_sim = _best(lambda: simulate(p, a, fs_hz), repeat)
-    cpu_sim = _best_cpu(lambda: simulate(p, a, fs_hz), repeat)
+    t_sim = best_of(lambda: simulate(p, a, fs_hz), repeat)
+    cpu_sim = best_of(lambda: simulate(p, a, fs_hz), repeat, clock=time.process_time)
     out = simulate(p, a, fs_hz)
 
     # --- live: one sample per call
@@ -109,7 +92,7 @@ def run(fs_hz: float = 1000.0, duration_s: float = 600.0, single_s: float = 30.0
         s = TwinStepper(p, fs_hz)
         for b in blocks:
             s.step(b)
-    t_chunk = _best(chunked, max(1, repeat - 1))
+    t_chunk = best_of(chunked, max(1, repeat - 1))
 
     # --- reference on the first ref_s seconds, stepper on the same samples
     nr = int(round(ref_s * fs_hz)) + 1
@@ -118,7 +101,7 @@ def run(fs_hz: float = 1000.0, duration_s: float = 600.0, single_s: float = 30.0
     t0 = time.perf_counter()
     ref = reference_response(p, sig, tr)
     t_ref = time.perf_counter() - t0
-    t_step_ref = _best(lambda: simulate(p, ar, fs_hz), repeat)
+    t_step_ref = best_of(lambda: simulate(p, ar, fs_hz), repeat)
     o = simulate(p, ar, fs_hz)
     agree = {k: float(np.sqrt(np.mean((getattr(o, k) - ref[k]) ** 2))
                       / np.sqrt(np.mean(ref[k] ** 2)))
