@@ -26,7 +26,7 @@ EFFECTS = ('slide_friction', 'end_stop', 'body_softening', 'backrest_contact', '
            'vertical_coupling')
 
 FIT_FS_MAX_HZ = 250.0   # fitting rate ceiling [Hz] (records are decimated to ≤ this)
-FIT_MAX_S = 120.0       # at most this much training record is simulated per evaluation [s]
+FIT_MAX_S = 90.0        # at most this much training record is simulated per evaluation [s]
 FIT_CHUNK_S = 30.0      # chunk length when the training part is longer than FIT_MAX_S [s]
 WARMUP_S = 3.0          # discarded start of every chunk (the twin starts at rest) [s]
 DELAY_MAX_S = 0.08      # sensor_delay search range ±[s]
