@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 PYTEST_ARGS ?= -q
 
-.PHONY: setup demo test bench clean
+.PHONY: setup demo test test-fast bench clean
 
 setup:
 	@bash scripts/bootstrap.sh
@@ -15,6 +15,9 @@ demo: setup
 
 test: setup
 	@bash scripts/run_tests.sh $(PYTEST_ARGS)
+
+test-fast: setup
+	@bash scripts/run_tests.sh $(PYTEST_ARGS) -m "not slow"
 
 bench: setup
 	$(BIN)/python bench/run_all.py
