@@ -19,7 +19,7 @@ import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Iterable, Mapping
 
 from seat_twin.errors import ParameterError
 
@@ -313,12 +313,14 @@ def human_preset(surface: str, base: TwinParams | None = None) -> TwinParams:
     return (base or default_params()).replace(**presets[surface])
 
 
-def load_ros_params_file(path: str | Path, node: str = 'twin') -> dict[str, Any]:
+def load_ros_params_file(path: str | Path, node: str = 'twin',
+                         ignore: Iterable[str] = ('use_sim_time',)) -> dict[str, Any]:
     """Read the flat twin parameters from a ROS 2 parameters YAML file.
 
     Accepts the node key ``twin``, ``/twin``, any namespaced ``/ns/twin`` or the wildcard
-    ``/**``; returns the flat dict (``use_sim_time`` and other non-model names are dropped only
-    if they are standard node parameters; any other unknown name raises).
+    ``/**``; returns the flat dict of model parameters. Names in ``ignore`` (node settings that
+    are not model parameters, such as ``use_sim_time``) are dropped; any other unknown name
+    raises :class:`ParameterError`.
     """
     import yaml
 
@@ -329,6 +331,8 @@ def load_ros_params_file(path: str | Path, node: str = 'twin') -> dict[str, Any]
         doc = yaml.safe_load(path.read_text()) or {}
     except yaml.YAMLError as exc:
         raise ParameterError(f'parameters file {path}: not valid YAML ({exc})') from None
+    if not isinstance(doc, dict):
+        raise ParameterError(f'parameters file {path}: expected a mapping of node names')
     flat: dict[str, Any] = {}
     for key, section in doc.items():
         name = str(key).rstrip('/').split('/')[-1]
@@ -338,8 +342,8 @@ def load_ros_params_file(path: str | Path, node: str = 'twin') -> dict[str, Any]
         if not isinstance(ros, dict):
             raise ParameterError(f'parameters file {path}: node {key!r} has no ros__parameters')
         flat.update(_flatten(ros))
-    for std in ('use_sim_time',):
-        flat.pop(std, None)
+    for name in ignore:
+        flat.pop(name, None)
     unknown = sorted(set(flat) - set(PARAMETERS))
     if unknown:
         raise ParameterError(f'parameters file {path}: unknown parameter name(s) for node '
@@ -358,9 +362,11 @@ def _flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
     return out
 
 
-def params_from_file(path: str | Path, node: str = 'twin', **overrides: Any) -> TwinParams:
-    """:class:`TwinParams` from a ROS 2 parameters file, with flat-name overrides."""
-    flat = load_ros_params_file(path, node)
+def params_from_file(path: str | Path, node: str = 'twin', *,
+                     ignore: Iterable[str] = ('use_sim_time',), **overrides: Any) -> TwinParams:
+    """:class:`TwinParams` from a ROS 2 parameters file (see :func:`load_ros_params_file`),
+    with flat-name overrides."""
+    flat = load_ros_params_file(path, node, ignore)
     flat.update(overrides)
     return TwinParams.from_flat(flat, source=str(path))
 
