@@ -10,7 +10,7 @@ from __future__ import annotations
 import logging
 import sys
 
-from seat_twin.cli.design import add_params_options, params_from_args
+from seat_twin.cli._common import add_params_options, params_from_args
 
 log = logging.getLogger('seat_twin.compare')
 

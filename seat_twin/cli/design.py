@@ -5,36 +5,11 @@ designs, prints a summary (or one JSON object with ``--json``) and draws ``--plo
 """
 from __future__ import annotations
 
-import argparse
 import logging
 
+from seat_twin.cli._common import add_params_options, params_from_args
+
 log = logging.getLogger('seat_twin.design')
-
-
-def add_params_options(parser: argparse.ArgumentParser) -> None:
-    """``--params FILE`` and ``-p name=value`` (the twin's flat parameter names)."""
-    parser.add_argument('--params', metavar='FILE',
-                        help='ROS 2 parameters file of the twin (default: the built-in '
-                             'defaults, config/twin_default.yaml)')
-    parser.add_argument('-p', '--param', action='append', default=[], metavar='NAME=VALUE',
-                        help='override one model parameter by its flat name, e.g. '
-                             '-p seat.mass=20 (repeatable)')
-
-
-def params_from_args(args) -> 'TwinParams':  # noqa: F821
-    """The :class:`TwinParams` of ``--params`` / ``-p`` (ParameterError names bad ones)."""
-    from seat_twin.errors import ParameterError
-    from seat_twin.model.params import TwinParams, params_from_file
-
-    overrides = {}
-    for item in args.param or []:
-        name, sep, value = item.partition('=')
-        if not sep or not name.strip():
-            raise ParameterError(f'-p: expected NAME=VALUE, got {item!r}')
-        overrides[name.strip()] = value.strip()
-    if args.params:
-        return params_from_file(args.params, **overrides)
-    return TwinParams.from_flat(overrides, source='-p')
 
 
 def _design_point(text: str, option: str = '--evaluate') -> tuple[float, float]:

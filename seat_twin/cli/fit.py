@@ -49,17 +49,12 @@ def register(subparsers) -> None:
 
 def base_from_args(args):
     """TwinParams of ``--preset``, ``--posture`` and ``-p`` (ParameterError names bad ones)."""
-    from seat_twin.errors import ParameterError
+    from seat_twin.cli._common import parse_param_overrides
     from seat_twin.identify.fit import ALIASES
-    from seat_twin.model.params import coerce, human_preset
+    from seat_twin.model.params import human_preset
 
     flat = {'posture.backrest': args.posture}
-    for item in args.param or []:
-        name, sep, value = item.partition('=')
-        if not sep or not name.strip():
-            raise ParameterError(f'-p {item!r}: expected NAME=VALUE, e.g. -p body.k1=12000')
-        name = ALIASES.get(name.strip().lower(), name.strip())
-        flat[name] = coerce(name, value.strip(), source='-p')
+    flat.update(parse_param_overrides(args.param, aliases=ALIASES, example='body.k1=12000'))
     return human_preset(args.preset).replace(**flat)
 
 

@@ -53,28 +53,14 @@ def register(subparsers) -> None:
     p.set_defaults(func=run)
 
 
-def parse_overrides(items: list[str]) -> dict:
-    """``['suspension.stiffness=3400', ...]`` -> flat dict, values coerced by the table."""
-    from seat_twin.errors import ParameterError
-    from seat_twin.model.params import coerce
-
-    out = {}
-    for item in items:
-        if '=' not in item:
-            raise ParameterError(f'-p {item!r}: expected NAME=VALUE, e.g. '
-                                 f'suspension.stiffness=3400')
-        name, value = item.split('=', 1)
-        name = name.strip()
-        out[name] = coerce(name, value.strip(), source='-p')
-    return out
-
-
 def load_params(params_file: str | None, overrides: list[str]):
     """TwinParams from an optional parameters file plus ``-p`` overrides."""
     from seat_twin.graph.config import twin_params_from_file
     from seat_twin.model.params import TwinParams
 
-    flat = parse_overrides(overrides)
+    from seat_twin.cli._common import parse_param_overrides
+
+    flat = parse_param_overrides(overrides)
     if params_file:
         return twin_params_from_file(params_file, **flat)
     return TwinParams.from_flat(flat, source='-p')
