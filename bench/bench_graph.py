@@ -46,6 +46,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / 'test'))
 CLK_TCK = os.sysconf('SC_CLK_TCK')
 FS = 1000.0
 
@@ -55,21 +56,6 @@ def cpu_seconds(pid: int) -> float:
     with open(f'/proc/{pid}/stat') as f:
         rest = f.read().rsplit(')', 1)[1].split()
     return (int(rest[11]) + int(rest[12])) / CLK_TCK
-
-
-def _pick_domain() -> int:
-    import fcntl
-    for dom in range(150, 230):
-        path = os.path.join(tempfile.gettempdir(), f'seat_twin_ros_domain_{dom}.lock')
-        h = open(path, 'w')
-        try:
-            fcntl.flock(h, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            h.close()
-            continue
-        _pick_domain.handle = h
-        return dom
-    raise RuntimeError('no free ROS domain id')
 
 
 def configs(duration: float) -> dict:
@@ -309,7 +295,8 @@ def main(argv=None) -> int:
     ap.add_argument('--out', default=str(ROOT / 'bench' / 'results' / 'graph.json'))
     args = ap.parse_args(argv)
     if 'ROS_DOMAIN_ID' not in os.environ:
-        os.environ['ROS_DOMAIN_ID'] = str(_pick_domain())
+        from ros_domain import claim_domain_id
+        os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id(range(150, 230)))
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     logdir = Path(tempfile.mkdtemp(prefix='bench_graph_'))
     all_cfg = configs(args.duration)
