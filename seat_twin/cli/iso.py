@@ -105,19 +105,14 @@ def read_channel(bag: str, topic: str, field: str):
         BagError: bag/topic/field problems (lists the topics present). SignalError: empty,
             NaN samples, stamps not increasing, no sample rate.
     """
-    import math
-
     import numpy as np
 
     from seat_twin.bags.io import read_series
-    from seat_twin.errors import SignalError
+    from seat_twin.graph.rate import fit_rate   # the one estimator (robust fit on the index)
 
     series = read_series(bag, topic, field)
     series.validate(min_samples=2)
-    fs = series.fs_hz
-    if not math.isfinite(fs):
-        raise SignalError(f'{bag}: topic {topic!r}: cannot tell the sample rate from the header '
-                          'stamps')
+    fs = fit_rate(series.t_ns, f'{bag}: topic {topic!r}').fs_hz
     period_ns = np.diff(series.t_ns)
     jitter = float(np.max(np.abs(period_ns - 1e9 / fs))) * 1e-9 * fs
     if jitter > 0.01:

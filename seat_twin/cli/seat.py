@@ -36,11 +36,10 @@ def register(subparsers) -> None:
 
 def _common_time_base(bag: str, series: dict):
     """Values of each series on their common header stamps; SignalError if they differ a lot."""
-    import math
-
     import numpy as np
 
     from seat_twin.errors import SignalError
+    from seat_twin.graph.rate import fit_rate   # the one estimator (robust fit on the index)
 
     names = list(series)
     first = series[names[0]]
@@ -63,11 +62,7 @@ def _common_time_base(bag: str, series: dict):
         for k, s in series.items():
             _, idx, _ = np.intersect1d(s.t_ns, common, assume_unique=True, return_indices=True)
             values[k] = s.values[idx]
-    d = np.diff(common)
-    fs = 1e9 / float(np.median(d[d > 0])) if np.any(d > 0) else math.nan
-    if not math.isfinite(fs):
-        raise SignalError(f'{bag}: cannot tell the sample rate of the SEAT topics from their '
-                          'header stamps')
+    fs = fit_rate(common, f'{bag}: SEAT topics').fs_hz
     return values, fs
 
 

@@ -124,6 +124,8 @@ class RigRecord:
 
 
 def _uniform_rate(path: str, topic: str, t_ns: np.ndarray) -> float:
+    from seat_twin.graph.rate import fit_rate   # the one estimator (robust fit on the index)
+
     d = np.diff(t_ns)
     if d.size == 0 or np.any(d <= 0):
         bad = int(np.flatnonzero(d <= 0)[0]) + 1 if d.size else 0
@@ -135,7 +137,7 @@ def _uniform_rate(path: str, topic: str, t_ns: np.ndarray) -> float:
         raise SignalError(f'bag {path!r} topic {topic!r}: sample interval varies (median '
                           f'{med * 1e-6:.3f} ms, {d[i - 1] * 1e-6:.3f} ms at sample {i}); the '
                           f'diagnosis needs one uniform rate')
-    return 1e9 / med
+    return fit_rate(t_ns, f'bag {path!r} topic {topic!r}').fs_hz
 
 
 def load_rig_bag(path: str | Path) -> RigRecord:

@@ -50,6 +50,7 @@ from rclpy.node import Node
 
 from seat_twin.errors import SeatTwinError
 from seat_twin.graph.evaluation import SourceEvaluator
+from seat_twin.graph.rate import fit_rate
 from seat_twin.nodes import _common as C
 from seat_twin.graph.blocks import unpack
 
@@ -111,11 +112,10 @@ class _Source:
             if not self.fs_hz:
                 if st.size < FS_PROBE:
                     return
-                d = np.diff(st)
-                d = d[d > 0]
-                if not d.size:
+                try:   # the one estimator (graph.rate): robust fit of stamp on index
+                    self.fs_hz = fit_rate(st, f'seat source {self.name}').fs_hz
+                except SeatTwinError:
                     return
-                self.fs_hz = 1e9 / float(np.median(d))
             self.evaluator = SourceEvaluator(self.fs_hz, with_back=self.with_back,
                                              tau_s=self.tau_s, exposure_s=self.exposure_s)
             probe, self._probe = self._probe, []
