@@ -134,3 +134,45 @@ def test_generator_parameter_errors_name_the_parameter():
         pb.GeneratorSource(pb.GeneratorSettings(kind='sine', freq_hz=-1.0))
     with pytest.raises(ParameterError, match='t_peak_s'):
         synth.triangular_shock(np.zeros(1), t_peak_s=1.0, duration_s=0.5)
+
+
+def test_replay_plan_publishes_the_record_as_recorded():
+    """NaN values and stamps going back are published; the schedule is the recording time."""
+    t = 10**15 + np.arange(20, dtype=np.int64) * 2 * MS
+    x = np.arange(20, dtype=float)
+    x[5] = np.nan
+    t[8] = t[7]                                 # repeated stamp
+    t[12:] -= 3_000 * MS                        # the clock went back 3 s
+    log = np.maximum.accumulate(t)              # how write_bag records it (and rosbag2 plays)
+    series = type('S', (), {'t_ns': t, 'values': x, 'log_ns': log})()
+    plan = pb.replay_plan(series)
+    assert plan.n == plan.n_total == 20
+    np.testing.assert_array_equal(plan.stamp_ns, t)
+    np.testing.assert_array_equal(plan.values, x)             # NaN included
+    np.testing.assert_array_equal(plan.play_ns, log - log[0])
+    assert np.all(np.diff(plan.play_ns) >= 0)
+    # offset and duration select recording time, as ros2 bag play --start-offset
+    part = pb.replay_plan(series, start_offset_s=0.004, duration_s=0.010)
+    np.testing.assert_array_equal(part.index, [2, 3, 4, 5, 6])
+    # a loop shifts stamps and playback time by the span plus one period per pass
+    lp = pb.replay_plan(series, duration_s=0.010, loop=True, period_ns=2 * MS)
+    st, v = lp.samples(np.arange(12))
+    assert lp.n_total is None and lp.loop_period_ns == 10 * MS
+    np.testing.assert_array_equal(st[5:10], t[:5] + 10 * MS)
+    np.testing.assert_array_equal(v[10:12], x[:2])
+
+
+def test_the_launcher_expects_what_the_replay_publishes(tmp_path):
+    from seat_twin.bags.io import ACCEL_STAMPED, read_series, write_bag
+    from seat_twin.launch.launcher import GraphLauncher, LaunchOptions
+
+    n = 300
+    t = 10**18 + np.arange(n, dtype=np.int64) * 2 * MS
+    x = np.sin(np.arange(n) * 0.1)
+    x[10:20] = np.nan
+    t[100] = t[99]
+    write_bag(tmp_path / 'b', {'/floor/accel': (ACCEL_STAMPED, t, x)})
+    src = pb.BagSource(t, x)
+    plan = pb.replay_plan(read_series(tmp_path / 'b', '/floor/accel'))
+    launcher = GraphLauncher(LaunchOptions(bag=str(tmp_path / 'b'), log_dir=str(tmp_path / 'l')))
+    assert launcher._expected() == plan.n == src.n == n       # nothing cleaned away

@@ -24,3 +24,20 @@ def test_missing_files_rejected_before_anything_starts(tmp_path):
     assert res.returncode == 2 and 'does not exist' in res.stderr
     res = seat_twin('demo', '--config', tmp_path / 'missing.yaml', timeout=60)
     assert res.returncode == 2 and 'does not exist' in res.stderr
+
+
+def test_a_record_too_short_ends_the_launch_with_the_minimum(tmp_path):
+    """Issue 14: a 15-sample bag stalled ``launch`` for 66 s; now the twin says it ended."""
+    import time
+
+    from graph_helpers import make_bag
+
+    make_bag(tmp_path / 'short', 15 / 500.0)
+    t0 = time.monotonic()
+    res = seat_twin('launch', '--bag', tmp_path / 'short', '--log-dir', tmp_path / 'logs',
+                    '--json', timeout=120)
+    took = time.monotonic() - t0
+    assert res.returncode == 2, (res.stdout, res.stderr)
+    assert 'too short' in res.stderr and 'at least 2 s (1000 samples)' in res.stderr
+    assert '15 samples' in res.stderr
+    print(f'\n15-sample bag: launch ended in {took:.1f} s (start-up included)')

@@ -129,6 +129,11 @@ def test_gap_detected(run):
     # the rig's stamps jump by exactly 2 s (plus one period): a stamp difference, not a
     # timing, so exact up to the float sum
     assert float(a['gap_s']) == pytest.approx(2.0, abs=1e-9)
+    # rig mode (launch --rig: loss_from_stamps): the 2 s of missing DAQ stamps are 1000 lost
+    # samples, counted and reported, not silent
+    assert int(a['missing']) == 1000 and int(a['samples_lost']) == 1000
+    assert a['input_topic'] == '/rig/floor_accel' and a['fs_source'] == 'estimated'
+    assert float(a['fs_hz']) == FS and int(a['samples_integrated']) == N1 + N2
 
 
 def test_restarted_excitation_detected_and_integrated(run):

@@ -250,8 +250,8 @@ class InputGuard:
         values : array_like of float, shape (N,)
             Samples [SI units].
         seq : array_like of int, shape (N,), optional
-            Sequence numbers of the samples at the source (each skipped number is a lost
-            sample; a number not above the previous one starts a new sequence).
+            Sequence numbers of the samples at the source, from 0 (each skipped number is a
+            lost sample; a number not above the previous one starts a new sequence).
 
         Returns
         -------
@@ -283,10 +283,12 @@ class InputGuard:
             return
         s = np.rint(s).astype(np.int64)
         prev = np.empty_like(s)
-        prev[0] = s[0] - 1 if self._last_seq is None else self._last_seq
+        prev[0] = -1 if self._last_seq is None else self._last_seq
         prev[1:] = s[:-1]
-        jump = s - prev - 1
-        self.counters.lost += int(np.sum(jump[jump > 0]))   # s <= prev: a new sequence
+        # a sequence starts at 0: numbers skipped after the previous one, or before the first
+        # one of a new sequence (a number not above the previous one), were lost
+        lost = np.where(s > prev, s - prev - 1, s)
+        self.counters.lost += int(np.sum(lost))
         self._last_seq = int(s[-1])
 
     def _accept(self, t: np.ndarray, v: np.ndarray) -> None:

@@ -499,6 +499,9 @@ class GraphLauncher:
             seat_n, twin_n = self._seat_samples(), self._twin_integrated()
             if (seat_n, twin_n) != counts:
                 counts, counts_since = (seat_n, twin_n), time.monotonic()
+            if w.status.get('twin: input', {}).get('input_state') == 'ended' and \
+                    w.status_level.get('twin: input') == 2:   # e.g. a record too short
+                raise GraphError(f'twin: {w.status_message.get("twin: input")}')
             exp = self.expected_samples
             if exp is not None and seat_n >= exp and twin_n >= exp:
                 w.spin(0.3)   # last values / diagnostics in flight
