@@ -3,6 +3,9 @@
 - :mod:`seat_twin.graph.guard`: the twin's input policy (NaN samples, time gaps, stamps going
   backwards, restarted sources), used by the ``twin`` node and by ``seat-twin simulate`` so both
   feed the stepper the same samples.
+- :mod:`seat_twin.graph.rate`: the one sample-rate estimator (declared rate, else a robust fit
+  of stamp on grid index; streaming schedule shared by the live and offline twins), also used
+  by ``seat``, ``iso`` and ``gap``.
 - :mod:`seat_twin.graph.evaluation`: the ``seat`` node's rolling ISO 2631 evaluation of one
   source (base, seat, backrest channels), also used by ``seat-twin simulate``.
 - :mod:`seat_twin.graph.online`: online estimates of the excitation (dominant frequency, level)

@@ -352,7 +352,9 @@ class TwinNode(Node):
     def _integrate(self, t_ns: np.ndarray, x: np.ndarray, per_block: bool, seq=None) -> None:
         self.count.samples_in += t_ns.size
         self._last_input_wall = time.monotonic()
-        self._ended = False
+        if self._ended:              # data after the end: a new stream (e.g. a rig goes on)
+            self._ended = False
+            self._done_wall = None
         self._step(self.guard.push(t_ns, x, seq=seq))
         if per_block or self._pending_n >= self.block_size:
             self._flush_block()
