@@ -418,6 +418,10 @@ class GraphLauncher:
             self._wait(lambda: int(self.watcher.status.get('twin: input', {}).get(
                 'block_subscribers', 0) or 0) >= want_block, o.startup_timeout_s,
                 'twin/block subscribers matched (twin diagnostics)')
+            if 'excitation' in cmds:   # ... and its input reader matched the excitation
+                self._wait(lambda: int(self.watcher.status.get('twin: input', {}).get(
+                    'input_publishers', 0) or 0) >= 1, o.startup_timeout_s,
+                    f'twin input matched the excitation ({in_topic})')
             rec = self.watcher.recorder
             if rec is not None and 'excitation' in cmds:
                 # the (paused) excitation's topics that are recorded: matched by the recorder

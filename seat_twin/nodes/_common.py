@@ -296,7 +296,7 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
         rclpy.spin(node)
         code = int(getattr(node, 'exit_code', 0) or 0)   # a node that ended itself (status)
     except (KeyboardInterrupt, ExternalShutdownException):
-        code = int(getattr(node, 'exit_code', 0) or 0)
+        pass
     except (SeatTwinError, ParameterException) as exc:
         print(f'{getattr(factory, "__name__", "node")}: error: {exc}', file=sys.stderr)
         code = 2

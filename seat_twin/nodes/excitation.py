@@ -384,6 +384,8 @@ class ExcitationNode(Node):
             self._set_rt_priority()
             self._run()
         except Exception as exc:  # noqa: BLE001 - reported, node exits with status 2
+            if self._stop.is_set() or not self.context.ok():
+                return            # shutting down (Ctrl-C): a publish on a closed context
             self.error = exc
             self.exit_code = 2
             self.get_logger().error(f'excitation stopped: {type(exc).__name__}: {exc}')

@@ -221,9 +221,9 @@ class TwinNode(Node):
                 AccelStamped, 'excitation', self._on_sample_raw, C.DATA_QOS, raw=True)
             self._topics['sample'] = self._sample_sub.topic_name
         if self.input_mode in ('auto', 'block'):
-            sub = self.create_subscription(Float64MultiArray, 'excitation/block',
-                                           self._on_block, C.BLOCK_QOS)
-            self._topics['block'] = sub.topic_name
+            self._block_sub = self.create_subscription(Float64MultiArray, 'excitation/block',
+                                                       self._on_block, C.BLOCK_QOS)
+            self._topics['block'] = self._block_sub.topic_name
         self._done_sub = self.create_subscription(Bool, 'excitation/done', self._on_done,
                                                   C.LATCHED_QOS)
         self.create_service(Trigger, 'twin/reset', self._on_reset)
@@ -283,6 +283,11 @@ class TwinNode(Node):
         if self._active in self._topics:
             return self._topics[self._active]
         return ', '.join(self._topics.values())
+
+    def input_publishers(self) -> int:
+        """Return the publishers matched on the input topic(s) (a replay may start at >= 1)."""
+        subs = [getattr(self, '_sample_sub', None), getattr(self, '_block_sub', None)]
+        return sum(sub.get_publisher_count() for sub in subs if sub is not None)
 
     def _choose(self, transport: str) -> bool:
         if self._active is None:
@@ -533,6 +538,7 @@ class TwinNode(Node):
             **self.count.as_dict(), 'ignored_msgs': self.ignored_msgs,
             'bad_blocks': self.bad_blocks, 'unusable': self.unusable,
             'transport': self._active or 'none',
+            'input_publishers': self.input_publishers(),
             'block_subscribers': self.block_pub.get_subscription_count(),
             'last_stamp_ns': self.guard.last_stamp_ns if self.guard.last_stamp_ns is not None
             else -1, 'publish_samples': self.publish_samples}
