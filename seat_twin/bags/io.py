@@ -62,6 +62,7 @@ from seat_twin.bags.cdr import (
     decode,
     encode,
 )
+from seat_twin.bags.rate import fit_rate
 from seat_twin.errors import BagError, ParameterError, SignalError
 
 # Which 3-vector write_bag fills for each type.
@@ -199,12 +200,14 @@ class Series:
 
     @property
     def fs_hz(self) -> float:
-        """Sample rate in Hz from the median positive stamp difference (nan if undefined)."""
-        d = np.diff(self.t_ns)
-        d = d[d > 0]
-        if not d.size:
+        """Sample rate [Hz] of the header stamps (nan with fewer than two increasing stamps).
+
+        The one estimator, :func:`seat_twin.bags.rate.fit_rate`.
+        """
+        try:
+            return fit_rate(self.t_ns, f'{self.path} {self.topic}').fs_hz
+        except SignalError:
             return math.nan
-        return 1e9 / float(np.median(d))
 
     @property
     def duration_s(self) -> float:

@@ -234,7 +234,7 @@ def read_channel(bag: str, topic: str, field: str):
 
     series = read_series(bag, topic, field)
     series.validate(min_samples=2)
-    fs = series.fs_hz
+    fs = series.fs_hz   # the one estimator (seat_twin.bags.rate)
     if not math.isfinite(fs):
         raise SignalError(f'{bag}: topic {topic!r}: cannot tell the sample rate from the header '
                           'stamps')

@@ -446,7 +446,8 @@ class GraphLauncher:
         cons_p = dict(common_p)
         ns_r = {'__ns': self.ns} if self.ns else {}
         if o.rig:
-            twin_p.update({'input': 'sample', 'block_size': str(int(o.block_size))})
+            twin_p.update({'input': 'sample', 'block_size': str(int(o.block_size)),
+                           'loss_from_stamps': 'true'})   # a rig DAQ: missing stamps are lost
             twin_r['excitation'] = self.topic('rig/floor_accel')
             seat_p['sources'] = "['twin','rig']"
             if self.ns:
@@ -620,15 +621,16 @@ class GraphLauncher:
         """Read samples, real duration [s] and rate [Hz] of the bag's excitation topic."""
         if self.bag is None:
             return None
-        try:
+        try:   # exactly the samples the excitation node publishes (bags.playback)
             from seat_twin.bags.io import read_series
-            t = read_series(self.bag, self.opts.topic).cleaned()[0].t_ns
+            from seat_twin.bags.playback import replay_plan
+            plan = replay_plan(read_series(self.bag, self.opts.topic))
         except Exception as exc:  # noqa: BLE001 - the excitation node reports a bad bag itself
             self.warnings.append(f'could not read {self.bag} {self.opts.topic} to plan the run '
                                  f'({exc}); end of data is awaited for 1 h')
             return None
-        n = len(t)
-        dur = float(t[-1] - t[0]) * 1e-9 if n > 1 else 0.0
+        n = plan.n
+        dur = float(plan.play_ns[-1] - plan.play_ns[0]) * 1e-9 if n > 1 else 0.0
         fs = (n - 1) / dur if dur > 0 else math.nan
         return {'samples': n, 'duration_s': dur, 'fs_hz': fs}
 
@@ -794,6 +796,10 @@ class GraphLauncher:
         # the twin's own view: its twin/block writer has matched every reader
         self._wait(lambda: int(self._twin().get('block_subscribers', 0) or 0) >= want_block,
                    o.startup_timeout_s, 'twin/block subscribers matched (twin diagnostics)')
+        if 'excitation' in cmds:   # ... and its input reader matched the excitation
+            self._wait(lambda: int(self._twin().get('input_publishers', 0) or 0) >= 1,
+                       o.startup_timeout_s, f'twin input matched the excitation '
+                       f'({self.topic(in_topic)})')
         if 'recorder' in cmds and 'excitation' in cmds:
             # the (paused) excitation's recorded topics matched by the recorder before the
             # first sample, or the recording would miss the first messages
@@ -865,6 +871,9 @@ class GraphLauncher:
             seat_n, twin_n = self._seat_samples(), self._twin_integrated()
             if (seat_n, twin_n) != counts:
                 counts, counts_since = (seat_n, twin_n), time.monotonic()
+            if w.status.get('twin: input', {}).get('input_state') == 'ended' and \
+                    w.status_level.get('twin: input') == 2:   # e.g. a record too short
+                raise GraphError(f'twin: {w.status_message.get("twin: input")}')
             exp = self.expected_samples
             if exp is not None and seat_n >= exp and twin_n >= exp:
                 w.spin(0.3)   # last values / diagnostics in flight

@@ -60,6 +60,7 @@ from rclpy.node import Node
 from seat_twin.errors import SeatTwinError
 from seat_twin.graph.blocks import unpack
 from seat_twin.graph.evaluation import SourceEvaluator
+from seat_twin.bags.rate import fit_rate
 from seat_twin.nodes import _common as C
 
 RIG_TOPICS = {'base': '/rig/floor_accel', 'seat': '/rig/seat_accel',
@@ -122,11 +123,10 @@ class _Source:
             if not self.fs_hz:
                 if st.size < FS_PROBE:
                     return
-                d = np.diff(st)
-                d = d[d > 0]
-                if not d.size:
+                try:   # the one estimator (bags.rate): robust fit of stamp on index
+                    self.fs_hz = fit_rate(st, f'seat source {self.name}').fs_hz
+                except SeatTwinError:
                     return
-                self.fs_hz = 1e9 / float(np.median(d))
             self.evaluator = SourceEvaluator(self.fs_hz, with_back=self.with_back,
                                              tau_s=self.tau_s, exposure_s=self.exposure_s,
                                              seat_axes=self.seat_axes)
