@@ -56,7 +56,7 @@ def test_frictionless_sinusoid_seat_equals_linear_closed_form():
         amp = abs(complex(lin.travel)) * math.sqrt(2) * 1.1
         assert r.peak_travel_m == pytest.approx(amp, rel=1e-2)
     ratio = seat_ratios(runs)[0]
-    assert ratio['seat1_ratio'] == pytest.approx(runs[1].seat1 / runs[0].seat1)
+    assert ratio['SEAT1_ratio'] == pytest.approx(runs[1].seat1 / runs[0].seat1)
     assert ratio['paper_ratio'] == 0.5
 
 
@@ -103,9 +103,9 @@ def test_cli_on_a_short_bag(tmp_path, capsys):
     r = json.loads(out)
     assert [d['label'] for d in r['designs']] == ['10000:600:0.013', '3400:600:0.02']
     for d in r['designs']:
-        assert {'seat1', 'seat2', 'seat_vdv', 'end_stop_hits', 'peak_travel_m'} <= set(d)
+        assert {'SEAT1', 'SEAT2', 'SEAT_vdv', 'end_stop_hits', 'peak_travel_m'} <= set(d)
         assert d['posture'] == 'whole'
-    assert r['ratios'][0]['paper_ratio'] == 0.5 and 0 < r['ratios'][0]['seat1_ratio'] < 1
+    assert r['ratios'][0]['paper_ratio'] == 0.5 and 0 < r['ratios'][0]['SEAT1_ratio'] < 1
     assert png.read_bytes()[:4] == b'\x89PNG'
     assert main(['compare', '--bag', str(bag), '--design', '1:2']) == 2
     assert '--design' in capsys.readouterr().err

@@ -15,8 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from seat_twin.graph.guard import InputGuard
 from seat_twin.bags.rate import FIRST_ESTIMATE_SAMPLES, REFINE_AT, fit_rate
+from seat_twin.graph.guard import InputGuard
 
 
 def _rates(stamps, fs_hz):

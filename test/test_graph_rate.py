@@ -13,7 +13,6 @@ import math
 import numpy as np
 import pytest
 
-from seat_twin.errors import SignalError
 from seat_twin.bags.rate import (
     FIRST_ESTIMATE_SAMPLES,
     REFINE_AT,
@@ -22,6 +21,7 @@ from seat_twin.bags.rate import (
     missing_samples,
     sample_rate,
 )
+from seat_twin.errors import SignalError
 
 EPOCH_S = 1.7e9          # 2023-11: float64 ns since the epoch have a 256 ns step here
 

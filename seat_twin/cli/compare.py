@@ -104,11 +104,11 @@ def _print_summary(r: dict) -> None:
     print(f"{'design KS:CS:STROKE':<22} {'posture':<7} {'SEAT1':>6} {'SEAT2':>6} {'SEATvdv':>7} "
           f"{'hits':>5} {'peak mm':>8}")
     for d in r['designs']:
-        print(f"{d['label']:<22} {d['posture']:<7} {d['seat1']:6.3f} {d['seat2']:6.3f} "
-              f"{d['seat_vdv']:7.3f} {d['end_stop_hits']:5d} {1000 * d['peak_travel_m']:8.1f}")
+        print(f"{d['label']:<22} {d['posture']:<7} {d['SEAT1']:6.3f} {d['SEAT2']:6.3f} "
+              f"{d['SEAT_vdv']:7.3f} {d['end_stop_hits']:5d} {1000 * d['peak_travel_m']:8.1f}")
     for q in r['ratios']:
-        print(f"ratio {q['design']} / {q['reference']}: SEAT1 {q['seat1_ratio']:.2f}, SEAT2 "
-              f"{q['seat2_ratio']:.2f}, SEAT_vdv {q['seat_vdv_ratio']:.2f}  "
+        print(f"ratio {q['design']} / {q['reference']}: SEAT1 {q['SEAT1_ratio']:.2f}, SEAT2 "
+              f"{q['SEAT2_ratio']:.2f}, SEAT_vdv {q['SEAT_vdv_ratio']:.2f}  "
               f"(paper, Fig. 13: about {q['paper_ratio']:g})")
     if r.get('plot'):
         print(f"bar chart: {r['plot']}")

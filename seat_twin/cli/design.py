@@ -123,7 +123,7 @@ def run(args) -> int:
 def _fmt_design(d: dict) -> str:
     worst = d['worst_normalised_margin']
     return (f"Ks = {d['ks']:g} N/m, Cs = {d['cs']:g} N.s/m: worst normalised margin "
-            f"{worst:+.3f}, predicted SEAT1 {d['predicted_seat1']:.3f}"
+            f"{worst:+.3f}, predicted SEAT1 {d['predicted_SEAT1']:.3f}"
             + (' (on the grid border: the optimum may lie outside the searched range)'
                if d.get('on_grid_border') else ''))
 
@@ -137,7 +137,7 @@ def _print_summary(r: dict) -> None:
           f"{r['grid']['ks'][2]} x {r['grid']['cs'][2]})")
     if r['proposed']:
         print('proposed (largest worst-case margin): ' + _fmt_design(r['proposed']))
-        print('proposed (lowest predicted SEAT1):    ' + _fmt_design(r['proposed_min_seat1']))
+        print('proposed (lowest predicted SEAT1):    ' + _fmt_design(r['proposed_min_SEAT1']))
     else:
         print('no feasible design on the grid')
         if r['closest_to_feasible']:

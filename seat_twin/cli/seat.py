@@ -48,8 +48,8 @@ def _common_time_base(bag: str, series: dict):
     """Values of each series on their common header stamps; SignalError if they differ a lot."""
     import numpy as np
 
+    from seat_twin.bags.rate import fit_rate  # the one estimator (robust fit on the index)
     from seat_twin.errors import SignalError
-    from seat_twin.bags.rate import fit_rate   # the one estimator (robust fit on the index)
 
     names = list(series)
     first = series[names[0]]

@@ -128,8 +128,14 @@ class DesignRun:
     fs_hz: float
 
     def as_dict(self) -> dict:
-        """Return the run as a dict of its attributes."""
-        return asdict(self)
+        """Return the run as a dict of its attributes (SEAT keys spelt ``SEAT1``, ``SEAT2``,
+        ``SEAT_vdv`` as in every JSON of the project)."""
+        d = asdict(self)
+        return {JSON_KEYS.get(k, k): v for k, v in d.items()}
+
+
+#: attribute -> JSON key of the SEAT factors (one spelling across the project's JSON)
+JSON_KEYS = {'seat1': 'SEAT1', 'seat2': 'SEAT2', 'seat_vdv': 'SEAT_vdv'}
 
 
 def count_entries(contact) -> int:
@@ -212,9 +218,9 @@ def seat_ratios(runs: Sequence[DesignRun]) -> list[dict]:
     out = []
     for r in runs[1:]:
         out.append({'design': r.label, 'reference': ref.label,
-                    'seat1_ratio': _div(r.seat1, ref.seat1),
-                    'seat2_ratio': _div(r.seat2, ref.seat2),
-                    'seat_vdv_ratio': _div(r.seat_vdv, ref.seat_vdv),
+                    'SEAT1_ratio': _div(r.seat1, ref.seat1),
+                    'SEAT2_ratio': _div(r.seat2, ref.seat2),
+                    'SEAT_vdv_ratio': _div(r.seat_vdv, ref.seat_vdv),
                     'paper_ratio': PAPER_SEAT_RATIO,
                     'paper_statement': 'the optimized suspension leads to a SEAT value which is '
                                        'approximately one half the value calculated for the '

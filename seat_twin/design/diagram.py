@@ -128,7 +128,7 @@ class Design:
         return {'ks': self.ks, 'cs': self.cs, 'feasible': self.feasible,
                 'criterion': self.criterion,
                 'worst_normalised_margin': self.worst_normalised_margin,
-                'predicted_seat1': self.predicted_seat1, 'on_grid_border': self.on_grid_border,
+                'predicted_SEAT1': self.predicted_seat1, 'on_grid_border': self.on_grid_border,
                 'margins': self.margins,
                 'violations': [{k: v[k] for k in ('constraint', 'posture', 'value', 'limit')}
                                for v in self.violations]}
@@ -287,7 +287,7 @@ def diagram_report(diag: DesignDiagram, evaluated: list[Design] = ()) -> dict:
                        'stroke_m': c.stroke_for(diag.params), 'force_max_n': c.force_max_n,
                        'postures': list(c.postures), 'seat1_posture': diag.seat1_posture},
         'proposed': None if best is None else best.to_dict(),
-        'proposed_min_seat1': None if diag.min_seat1 is None else diag.min_seat1.to_dict(),
+        'proposed_min_SEAT1': None if diag.min_seat1 is None else diag.min_seat1.to_dict(),
         'closest_to_feasible': None if diag.best_infeasible() is None
         else diag.best_infeasible().to_dict(),
         'region_on_grid_border': diag.region_on_grid_border,

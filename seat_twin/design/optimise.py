@@ -706,7 +706,7 @@ class OptimisationResult:
             d = evaluate_design(prob.params, r.values['ks'], r.values['cs'],
                                 DesignConditions(stroke_m=r.values['stroke']))
             return {'feasible': d.feasible, 'worst_normalised_margin': d.worst_normalised_margin,
-                    'predicted_seat1': d.predicted_seat1, 'violations': d.violations,
+                    'predicted_SEAT1': d.predicted_seat1, 'violations': d.violations,
                     'conditions': 'linear model, 1.6 Hz, 1.1 m/s2 rms, stroke = the design\'s, '
                                   'backrest force < 100 N (reference only)'}
 

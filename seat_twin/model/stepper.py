@@ -147,7 +147,8 @@ def _connector(W, o, P):
 @njit(cache=True, inline='always')
 def _holding(W, o, af, P, es):
     """D [N]: net force on the mobile part other than friction, at ż0 = 0 (W[o+1] must be
-    0 for the connector damping to be the stuck one)."""
+    0 for the connector damping to be the stuck one).
+    """
     g = _connector(W, o, P)[0]
     z0 = W[o]
     dh = g - P[_M0] * af - P[_KS] * z0
@@ -159,7 +160,8 @@ def _holding(W, o, af, P, es):
 @njit(cache=True, inline='always')
 def _rhs(W, o, af, P, stuck, s, es, do):
     """W[do:do+11] = d/dt of the augmented state W[o:o+11] (motion + energy quadratures) in
-    mode (stuck, s, es) under floor acceleration af."""
+    mode (stuck, s, es) under floor acceleration af.
+    """
     g, d, dd, phi, th, thd = _connector(W, o, P)
     w0 = W[o + 4]
     w1 = W[o + 5]
@@ -298,7 +300,8 @@ def _settle(W, af, P):
 @njit(cache=True)
 def _rk4(W, th0, th1, a0, a1, T, P, stuck, s, es):
     """One classical RK4 step of W[_OX:] (slope W[_OK1:] at its start) from fraction th0 to
-    th1 of the sample interval, into W[_OX1:]."""
+    th1 of the sample interval, into W[_OX1:].
+    """
     h = (th1 - th0) * T
     afm = _af(0.5 * (th0 + th1), a0, a1)
     afe = _af(th1, a0, a1)
@@ -322,7 +325,8 @@ def _rk4(W, th0, th1, a0, a1, T, P, stuck, s, es):
 def _interp(W, th0, th1, th, T):
     """W[_OXI:_OXI+6] = cubic Hermite interpolant, at fraction th of the sample interval
     (length T), of the step th0 -> th1 from W[_OX:] to W[_OX1:] with slopes W[_OK1:],
-    W[_OF1:]."""
+    W[_OF1:].
+    """
     h = (th1 - th0) * T
     t = (th - th0) / (th1 - th0)
     t1 = 1.0 - t
@@ -338,7 +342,8 @@ def _interp(W, th0, th1, th, T):
 @njit(cache=True)
 def _locate(k, W, th0, th1, th_hi, a0, a1, T, P, stuck, s, es):
     """Fraction of the interval just after guard k's zero in [th0, th_hi], on the cubic
-    Hermite interpolant of the step th0 -> th1; bisection (guard ≤ 0 at th0, > 0 at th_hi)."""
+    Hermite interpolant of the step th0 -> th1; bisection (guard ≤ 0 at th0, > 0 at th_hi).
+    """
     lo = th0
     hi = th_hi
     for _ in range(_BISECT_ITERS):
@@ -424,7 +429,8 @@ def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
 @njit(cache=True)
 def _output(W, af, P, stuck, s, es, out, stuck_out, es_out, i, k1_valid):
     """Write the outputs of sample i from the state W[_OX:]; W[_OK1:] holds (if k1_valid) or
-    receives its slope, which is also the first k1 of the next interval."""
+    receives its slope, which is also the first k1 of the next interval.
+    """
     if not k1_valid:
         _rhs(W, _OX, af, P, stuck, s, es, _OK1)
     g, d, dd, phi, th, thd = _connector(W, _OX, P)
@@ -463,7 +469,8 @@ def _output(W, af, P, stuck, s, es, out, stuck_out, es_out, i, k1_valid):
 @njit(cache=True)
 def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
     """Advance the stepper over samples ``a``; returns -1, or the index of the first
-    non-finite sample (state untouched)."""
+    non-finite sample (state untouched).
+    """
     n = a.shape[0]
     for i in range(n):
         if not math.isfinite(a[i]):
