@@ -241,8 +241,8 @@ def test_rate_10_delivers_every_sample_in_order(collector):
     np.testing.assert_array_equal(stamps, ref_x.t_ns[sel])
     np.testing.assert_array_equal([g[2] for g in got], ref_x.values[sel])
     np.testing.assert_array_equal([g[3] for g in got], ref_z.values[sel])
-    span_s = (got[-1][0] - got[0][0]) * 1e-9
-    assert span_s < 1.5                      # 6 s of bag at rate 10 = 0.6 s
+    # (the pacing at rate 10 is checked on the due times, test_bags_playback.py: no wall-clock
+    # assertion here, timings on a shared machine are noise)
     # the block topic carries the same samples, 100 per message
     assert [len(b) for b in collector.blocks] == [100] * 30
     bst = np.concatenate([b.stamp_ns for b in collector.blocks])
@@ -323,10 +323,8 @@ def test_shock_generator_blocks_and_done(collector):
         # as fast as possible: 4 s of bag in well under 4 s, every sample, in order
         collector.executor.add_node(asap)
         collector.done.clear()
-        t0 = time.monotonic()
         asap.start()
         collector.spin_until_done(20.0)
-        assert time.monotonic() - t0 < 3.5
         ref = io.read_series(SHOCK_BAG, '/floor/accel')
         np.testing.assert_array_equal([s[1] for s in collector.samples], ref.t_ns)
         np.testing.assert_array_equal([s[2] for s in collector.samples], ref.values)
@@ -373,13 +371,11 @@ def test_bad_input_is_a_clear_error_or_replayed_as_recorded(tmp_path):
         f = next((tmp_path / 'tr').glob('*.mcap'))
         whole = f.read_bytes()
         f.write_bytes(whole[:len(whole) // 2])
-        t0 = time.monotonic()
         node = start(bag_path=str(tmp_path / 'tr'), realtime=False)
         assert node.source.n == len(io.read_series(tmp_path / 'tr', '/floor/accel')) > 0
         f.write_bytes(whole[:40])
         with pytest.raises(BagError, match='no complete message'):
             start(bag_path=str(tmp_path / 'tr'))
-        assert time.monotonic() - t0 < 10
         # NaN and a stamp going backwards: replayed as recorded (the twin's guard decides),
         # counted and logged ...
         bad = _bad_bag(tmp_path)

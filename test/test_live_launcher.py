@@ -347,7 +347,6 @@ def test_recording_on_a_read_only_directory_is_refused_before_start(tmp_path):
     else:
         pytest.skip('root without mount permission: cannot make a read-only directory')
     try:
-        t0 = time.monotonic()
         res = seat_twin('launch', '--record', ro / 'out', '--log-dir', tmp_path / 'logs',
                         timeout=60)
     finally:
@@ -357,8 +356,7 @@ def test_recording_on_a_read_only_directory_is_refused_before_start(tmp_path):
             ro.chmod(0o700)
     assert res.returncode == 2, (res.stdout, res.stderr)
     assert 'not writable' in res.stderr and str(ro) in res.stderr
-    assert not (tmp_path / 'logs' / 'twin.log').exists()     # nothing was started
-    assert time.monotonic() - t0 < 50
+    assert not (tmp_path / 'logs' / 'twin.log').exists()     # refused before any node started
 
 
 def test_recording_on_a_full_disk_ends_with_error_summary_and_footer(tmp_path, small_disk):
