@@ -1035,6 +1035,7 @@ def _seat_keys(vals: dict) -> dict:
             'base': {'aw_wd': g('base/aw_wd'), 'aw_wc': g('base/aw_wc')},
             'seat': {'aw_wd': g('seat/aw_wd')}, 'back': {'aw_wc': g('back/aw_wc')},
             'a8': g('a8'), 'a8_axis': vals.get('a8_axis', ''), 'exposure_s': g('exposure_s'),
+            'exposure_source': vals.get('exposure_source', ''),
             'samples': int(vals.get('samples', 0) or 0)}
 
 
@@ -1054,8 +1055,11 @@ def format_summary(res: dict) -> str:
                      f' m/s^2   aw_wc base {res["base"]["aw_wc"]:.4g}  back '
                      f'{res["back"]["aw_wc"]:.4g} m/s^2')
         lines.append(f'  A(8) {res["a8"]:.3g} m/s^2 (seat axis {res["a8_axis"] or "?"}, '
-                     f'k aw sqrt(T / 8 h) with T = {res["exposure_s"]:.4g} s: '
-                     'the exposure the seat node was given, else the data evaluated)')
+                     f'k aw sqrt(T / 8 h), T = {res["exposure_s"] / 3600:.3g} h: '
+                     + ('the exposure_hours of the seat node)'
+                        if res.get('exposure_source') == 'stated' else
+                        'the duration evaluated; set the seat node\'s exposure_hours for a '
+                        'daily exposure)'))
     else:
         why = g.get('error') or f'input {inp.get("topic")} {inp.get("state")}'
         lines.append(f'SEAT (twin): no data evaluated ({why})')
@@ -1083,7 +1087,9 @@ def format_summary(res: dict) -> str:
                  f'{ti}')
     c = g.get('constraints', {})
     if c and 'SEAT1' in res:
-        lines.append(f'constraints: {c.get("verdict")} (worst {c.get("worst")}) at '
+        met = {'OK': 'all met', 'ERROR': 'NOT MET'}.get(c.get('verdict'), c.get('verdict'))
+        lines.append(f'constraints (§5.2, the twin\'s suspension): {met} '
+                     f'(worst {c.get("worst")}) at '
                      f'{c.get("frequency_hz", math.nan):.3f} Hz ({c.get("frequency_source")}),'
                      f' {c.get("accel_rms", math.nan):.3f} m/s^2; end-stop hits '
                      f'{c.get("end_stop_hits")}')
