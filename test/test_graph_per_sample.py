@@ -14,8 +14,8 @@ pytest.importorskip('rclpy')
 
 from graph_helpers import Proc, last_json, launch_cmd, make_bag, seat_twin  # noqa: E402
 
-TOPICS = ('/excitation', '/twin/seat_frame_accel', '/twin/lower_body_accel', '/twin/upper_body_accel',
-          '/twin/suspension_travel')
+TOPICS = ('/excitation', '/twin/seat_frame_accel', '/twin/lower_body_accel',
+          '/twin/upper_body_accel', '/twin/suspension_travel')
 
 
 def test_per_sample_topics_complete_and_consistent(tmp_path):

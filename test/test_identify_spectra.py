@@ -137,8 +137,8 @@ def rec():
 def test_record_too_short_for_resolution(rec):
     n = int(60 * rec.fs_hz)
     with pytest.raises(SignalError, match=r'too short.*0.05 Hz resolution.*at least 8') as ei:
-        h1_apparent_mass(rec.force[:n], rec.accel[:n], rec.fs_hz, force_name='/rig/seat_frame_force',
-                         accel_name='/rig/seat_accel')
+        h1_apparent_mass(rec.force[:n], rec.accel[:n], rec.fs_hz,
+                         force_name='/rig/seat_frame_force', accel_name='/rig/seat_accel')
     assert '/rig/seat_accel' in str(ei.value)
     # a coarser resolution makes the same record usable
     h1_apparent_mass(rec.force[:n], rec.accel[:n], rec.fs_hz, resolution_hz=0.1)
@@ -154,7 +154,8 @@ def test_band_outside_excitation(rec):
 
 
 def test_band_below_resolution_and_above_nyquist(rec):
-    with pytest.raises(SignalError, match=r'analysis band: low edge 0.05 Hz is below two frequency'):
+    with pytest.raises(SignalError,
+                       match=r'analysis band: low edge 0.05 Hz is below two frequency'):
         h1_apparent_mass(rec.force, rec.accel, rec.fs_hz, (0.05, 8.0))
     with pytest.raises(ParameterError, match='Nyquist'):
         h1_apparent_mass(rec.force, rec.accel, rec.fs_hz, (0.5, 150.0))
@@ -172,7 +173,8 @@ def test_length_mismatch_and_nonfinite(rec):
         h1_apparent_mass(rec.force[:-3], rec.accel, rec.fs_hz)
     f = rec.force.copy()
     f[123] = np.nan
-    with pytest.raises(SignalError, match=r'/rig/seat_frame_force: 1 of \d+ samples are not finite.*first at index 123'):
+    with pytest.raises(SignalError, match=r'/rig/seat_frame_force: 1 of \d+ samples are not '
+                                          r'finite.*first at index 123'):
         h1_apparent_mass(f, rec.accel, rec.fs_hz, force_name='/rig/seat_frame_force')
 
 

@@ -349,7 +349,8 @@ def test_chunked_equals_one_piece(fs):
     # scalars and lists are chunks too
     st2 = TwinStepper(p, fs)
     one = [st2.step(float(v)) for v in a[:200]]
-    np.testing.assert_array_equal(StepOutput.concatenate(one).seat_frame_accel, whole.seat_frame_accel[:200])
+    np.testing.assert_array_equal(StepOutput.concatenate(one).seat_frame_accel,
+                                  whole.seat_frame_accel[:200])
 
 
 def test_set_params_applies_from_next_sample_and_keeps_state():

@@ -6,18 +6,18 @@
 Nothing here imports rclpy.
 """
 from seat_twin.bags.io import (
-                               ACCEL_STAMPED,
-                               IMU,
-                               SUPPORTED_TYPES,
-                               VECTOR3_STAMPED,
-                               WRENCH_STAMPED,
-                               Series,
-                               bag_info,
-                               read_many,
-                               read_metadata,
-                               read_series,
-                               write_bag,
-                               write_series,
+    ACCEL_STAMPED,
+    IMU,
+    SUPPORTED_TYPES,
+    VECTOR3_STAMPED,
+    WRENCH_STAMPED,
+    Series,
+    bag_info,
+    read_many,
+    read_metadata,
+    read_series,
+    write_bag,
+    write_series,
 )
 
 __all__ = ['ACCEL_STAMPED', 'IMU', 'VECTOR3_STAMPED', 'WRENCH_STAMPED', 'SUPPORTED_TYPES',

@@ -255,6 +255,7 @@ def make_ride(tacho_kmh: float, mean_kmh: float, rms_x: float, seed: int,
         x = multisine(n, fs_hz, ride_psd_x(mean_kmh), 1.0, rng) * w
         if all(abs(welch_peak_hz(x, fs_hz, nps) - PITCH_PEAK_HZ) <= RIDE_PEAK_ACCEPT_HZ
                for nps in (4096, 8192, 16384)):
+            accepted_draw = attempt
             break
     else:  # pragma: no cover - acceptance is ~30-90 % per draw
         raise ParameterError(f'ride {mean_kmh} km/h seed {seed}: no realisation with its '
@@ -269,11 +270,11 @@ def make_ride(tacho_kmh: float, mean_kmh: float, rms_x: float, seed: int,
         'targets': {'x_rms_unweighted_m_s2': rms_x, 'x_spectral_peak_hz': PITCH_PEAK_HZ,
                     'duration_s': duration, 'speed_mean_kmh': mean_kmh,
                     'speed_tachometer_kmh': tacho_kmh},
-        'method': 'random-phase multisine: pitch mode 1.6 Hz (Q 8) + 1.75 Hz hump (Q 2) + 0.5-20 Hz floor; '
-                  '0.5 s cosine fades; scaled to the Table 1 rms',
+        'method': 'random-phase multisine: pitch mode 1.6 Hz (Q 8) + 1.75 Hz hump (Q 2) '
+                  '+ 0.5-20 Hz floor; 0.5 s cosine fades; scaled to the Table 1 rms',
         'z_channel': 'assumption, not from the paper: same rms as x, peaked at 2.5 Hz (Q 5)',
-        'acceptance': f'phase draw {attempt}: Welch (Hann, nperseg 4096, 8192, 16384) peak within '
-                      f'{RIDE_PEAK_ACCEPT_HZ} Hz of 1.6 Hz',
+        'acceptance': f'phase draw {accepted_draw}: Welch (Hann, nperseg 4096, 8192, 16384) '
+                      f'peak within {RIDE_PEAK_ACCEPT_HZ} Hz of 1.6 Hz',
     }
     return Recording(_stamps(n, fs_hz), x, z, fs_hz, meta)
 

@@ -121,7 +121,7 @@ def plot_seat_bars(results: Sequence, path: str | Path, paper_ratio: float = 0.5
         vals = [getattr(r, attr) for _, attr in metrics]
         bars = ax.bar(x + (i - (n - 1) / 2) * width, vals, width, label=r.label,
                       color=shades[i % len(shades)], edgecolor='black')
-        for b, v in zip(bars, vals):
+        for b, v in zip(bars, vals, strict=True):
             ax.annotate(f'{v:.2f}', (b.get_x() + b.get_width() / 2, v), ha='center',
                         va='bottom', fontsize=7)
     if n >= 2:   # the paper's Fig. 13 outcome: the proposed design at about half the original

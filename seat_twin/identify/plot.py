@@ -80,7 +80,8 @@ def plot_fit(result, path, title: str | None = None) -> Path:
     _mag_phase(ax_m, ax_p, f, result.measured, result.sigma, label='measured (±2σ)',
                marker='.', ls='none', ms=4)
     text = ', '.join(f'{n.split(".")[-1]} = {v:.4g} ± {s:.2g} {PARAMETERS[n].unit}'
-                     for n, v, s in zip(result.names, result.values, result.standard_errors))
+                     for n, v, s in zip(result.names, result.values, result.standard_errors,
+                                       strict=True))
     _mag_phase(ax_m, ax_p, f, result.fitted, None, label='fitted model', color='k', lw=1.2)
     ax_m.set_ylabel('|F/a| [kg]')
     ax_p.set_ylabel('phase [deg]')
