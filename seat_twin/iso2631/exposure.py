@@ -47,11 +47,20 @@ def axis_factor(axis: str) -> float:
 def daily_exposure_a8(aw_m_s2: float, exposure_s: float, axis: str = 'x') -> float:
     """A(8) = k a_w sqrt(T / 8 h), m/s^2.
 
-    Args:
-        aw_m_s2: weighted rms acceleration of the axis over the exposure, m/s^2 (Wd for x, y;
-            Wk for z on a seat).
-        exposure_s: daily exposure duration T, s.
-        axis: ``'x'``, ``'y'`` or ``'z'`` (factor 1.4, 1.4, 1.0).
+    Parameters
+    ----------
+    aw_m_s2 : float
+        Weighted rms acceleration of the axis over the exposure, m/s^2 (Wd for x, y; Wk for z
+        on a seat).
+    exposure_s : float
+        Daily exposure duration T, s.
+    axis : str
+        ``'x'``, ``'y'`` or ``'z'`` (factor 1.4, 1.4, 1.0).
+
+    Returns
+    -------
+    float
+        The daily exposure A(8), m/s^2.
     """
     aw = _positive(aw_m_s2, 'aw_m_s2', 'm/s^2')
     t = _positive(exposure_s, 'exposure_s', 's')

@@ -52,7 +52,8 @@ def weighted_rms(weighted) -> float:
 
     Raises
     ------
-        SignalError: empty record or non-finite samples.
+    SignalError
+        Empty record or non-finite samples.
     """
     x = check_signal(weighted, 'weighted acceleration')
     return float(np.sqrt(np.mean(x * x)))
@@ -78,14 +79,19 @@ def vdv(weighted, fs_hz: float) -> float:
 class RunningRms:
     """Streaming running rms, exponential averaging (ISO 2631-1:1997 6.3.1, eq. (2)).
 
-    Args:
-        fs_hz: sample rate, Hz.
-        tau_s: integration time, s (1 s for MTVV).
+    Parameters
+    ----------
+    fs_hz : float
+        Sample rate, Hz.
+    tau_s : float
+        Integration time, s (1 s for MTVV).
 
     Attributes
     ----------
-        mtvv: maximum of the running rms so far, m/s^2 (0 before any sample).
-        n_samples: samples processed.
+    mtvv : float
+        Maximum of the running rms so far, m/s^2 (0 before any sample).
+    n_samples : int
+        Samples processed.
     """
 
     def __init__(self, fs_hz: float, tau_s: float = RUNNING_RMS_TAU_S) -> None:
@@ -124,7 +130,7 @@ class RunningRms:
 
 
 def running_rms(weighted, fs_hz: float, tau_s: float = RUNNING_RMS_TAU_S) -> np.ndarray:
-    """Running rms of a whole record (m/s^2 per sample), see :class:`RunningRms`."""
+    """Return the running rms of a whole record (m/s^2 per sample), see :class:`RunningRms`."""
     x = check_signal(weighted, 'weighted acceleration', fs_hz=fs_hz)
     return RunningRms(fs_hz, tau_s).process(x)
 
@@ -140,11 +146,28 @@ class VibrationMetrics:
 
     Attributes
     ----------
-        aw: overall weighted rms, m/s^2. mtvv: m/s^2. vdv: m/s^1.75. crest_factor: -.
-        duration_s: record length N / fs, s. fs_hz: Hz. weighting: name, or '' if unknown.
-        mtvv_ratio: MTVV / aw. vdv_ratio: VDV / (aw T^(1/4)).
-        mtvv_ratio_exceeded, vdv_ratio_exceeded: ratio above 1.5 / 1.75 (6.3.3).
-        additional_method_required: either ratio exceeded.
+    aw : float
+        Overall weighted rms, m/s^2.
+    mtvv : float
+        Maximum transient vibration value, m/s^2.
+    vdv : float
+        Vibration dose value, m/s^1.75.
+    crest_factor : float
+        Crest factor, dimensionless.
+    duration_s : float
+        Record length N / fs, s.
+    fs_hz : float
+        Sample rate, Hz.
+    weighting : str
+        Weighting name, or '' if unknown.
+    mtvv_ratio : float
+        MTVV / aw.
+    vdv_ratio : float
+        VDV / (aw T^(1/4)).
+    mtvv_ratio_exceeded, vdv_ratio_exceeded : bool
+        Ratio above 1.5 / 1.75 respectively (6.3.3).
+    additional_method_required : bool
+        Either ratio exceeded.
     """
 
     aw: float
@@ -191,16 +214,28 @@ def evaluate(acceleration, fs_hz: float, weighting: str,
              tau_s: float = RUNNING_RMS_TAU_S) -> VibrationMetrics:
     """Weight an unweighted acceleration record (m/s^2) and compute all clause-6 metrics.
 
-    Args:
-        acceleration: (N,) unweighted acceleration, m/s^2.
-        fs_hz: sample rate, Hz.
-        weighting: weighting name, e.g. ``'Wd'`` (fore-and-aft on the seat, ISO 2631-1 Table 1).
-        tau_s: running-rms integration time, s.
+    Parameters
+    ----------
+    acceleration : array_like, shape (N,)
+        Unweighted acceleration, m/s^2.
+    fs_hz : float
+        Sample rate, Hz.
+    weighting : str
+        Weighting name, e.g. ``'Wd'`` (fore-and-aft on the seat, ISO 2631-1 Table 1).
+    tau_s : float
+        Running-rms integration time, s.
+
+    Returns
+    -------
+    VibrationMetrics
+        The clause-6 metrics of the weighted record.
 
     Raises
     ------
-        SignalError: empty record, non-finite samples, fs too low for the weighting.
-        ParameterError: unknown weighting, bad tau.
+    SignalError
+        Empty record, non-finite samples, fs too low for the weighting.
+    ParameterError
+        Unknown weighting, bad tau.
     """
     name = weighting_parameters(weighting).name
     filt = WeightingFilter(name, fs_hz)

@@ -166,8 +166,9 @@ def analog_sections(name: str) -> list[tuple[np.ndarray, np.ndarray]]:
 
     Returns
     -------
-        list of ``(b, a)``, polynomial coefficients in s, highest power first, each of length 3;
-        the gain K is folded into the first section. Product of all sections = W(s).
+    list of tuple of numpy.ndarray
+        ``(b, a)`` per section, polynomial coefficients in s, highest power first, each of
+        length 3; the gain K is folded into the first section. Product of all sections = W(s).
     """
     p = weighting_parameters(name)
     w = lambda f_hz: 2.0 * math.pi * f_hz  # noqa: E731 - rad/s
@@ -206,8 +207,9 @@ def analog_response(name: str, freq_hz) -> np.ndarray:
 
     Returns
     -------
-        complex ndarray of the shape of ``freq_hz``; ``abs()`` gives the weighting factor of
-        ISO 2631-1 Tables 3 and 4.
+    numpy.ndarray of complex
+        Of the shape of ``freq_hz``; ``abs()`` gives the weighting factor of ISO 2631-1
+        Tables 3 and 4.
     """
     f = np.asarray(freq_hz, dtype=np.float64)
     s = 2j * np.pi * f
@@ -422,7 +424,8 @@ def digital_sos(name: str, fs_hz: float, *, equalise: bool = True,
 
     Returns
     -------
-        (n_sections, 6) float64 array for ``scipy.signal.sosfilt`` (a fresh writable copy).
+    numpy.ndarray, shape (n_sections, 6), float64
+        Second-order sections for ``scipy.signal.sosfilt`` (a fresh writable copy).
 
     Raises
     ------
@@ -450,6 +453,7 @@ def digital_error(name: str, fs_hz: float, f_lo_hz: float = 0.5, f_hi_hz: float 
 
     Returns
     -------
+    dict of str to float
         ``{'max_rel_magnitude_error': ..., 'max_phase_error_deg': ...}``: max over
         ``n_points`` log-spaced frequencies of ``| |H_d| / |H_a| - 1 |`` and of the phase
         difference after removing the :func:`digital_delay_samples` delay (degrees).
@@ -537,7 +541,8 @@ def apply_weighting(signal_values, fs_hz: float, name: str) -> np.ndarray:
 
     Returns
     -------
-        (N,) weighted samples, same unit.
+    numpy.ndarray, shape (N,)
+        Weighted samples, same unit.
 
     Raises
     ------
