@@ -24,9 +24,10 @@ Bundled recordings (:data:`RECIPES`, built by :func:`make_bag` / ``seat-twin bag
     retains) is the default excitation. z: *assumption, not in the paper*: vertical floor
     acceleration with the same rms, peaked at 2.5 Hz.
 ``bucket_loading_10cycles``
-    Ten loading cycles at a heap, §2.3 / Fig. 6 (250 Hz; content below 12 Hz): forward approach, the bucket driving into the
-    heap (deceleration peak of about 6 m/s^2, i.e. x = -6, lasting over 1 s), secondary peaks
-    of lower magnitude (crowding, backing out, braking), forward, emptying. Kinematically
+    Ten loading cycles at a heap, §2.3 / Fig. 6 (250 Hz; content below 12 Hz): forward
+    approach, the bucket driving into the heap (deceleration peak of about 6 m/s^2, i.e.
+    x = -6, lasting over 1 s), secondary peaks of lower magnitude (crowding, backing out,
+    braking), forward, emptying. Kinematically
     consistent: the velocity change of each event is compensated by the driving accelerations
     so that the velocity returns to zero at the end of each cycle.
 ``triangular_shock``
@@ -97,8 +98,10 @@ def sine(t_s: np.ndarray, freq_hz: float, amplitude: float, phase_rad: float = 0
 
 def swept_sine(t_s: np.ndarray, f0_hz: float, f1_hz: float, duration_s: float,
                amplitude: float, method: str = 'logarithmic') -> np.ndarray:
-    """Sine sweep from ``f0_hz`` at t=0 to ``f1_hz`` at ``duration_s`` (scipy.signal.chirp),
-    repeating with period ``duration_s``; peak ``amplitude`` m/s^2.
+    """Sweep a sine from ``f0_hz`` at t=0 to ``f1_hz`` at ``duration_s``, periodically.
+
+    The sweep is :func:`scipy.signal.chirp` and repeats with period ``duration_s``; peak
+    ``amplitude`` m/s^2.
     """
     _check_pos('f0_hz', f0_hz)
     _check_pos('f1_hz', f1_hz)
@@ -112,8 +115,11 @@ def swept_sine(t_s: np.ndarray, f0_hz: float, f1_hz: float, duration_s: float,
 def triangular_shock(t_s: np.ndarray, peak: float = SHOCK_PEAK_M_S2,
                      t_peak_s: float = SHOCK_RISE_S,
                      duration_s: float = SHOCK_DURATION_S, t0_s: float = 0.0) -> np.ndarray:
-    """Triangle from 0 at ``t0_s`` to ``peak`` (signed, m/s^2; default -4.5 = deceleration) at
-    ``t0_s + t_peak_s``, back to 0 at ``t0_s + duration_s``; 0 elsewhere (§2.3.2, Fig. 7).
+    """Return the triangular shock of §2.3.2 / Fig. 7 at times ``t_s``.
+
+    The triangle rises from 0 at ``t0_s`` to ``peak`` (signed, m/s^2; default -4.5 =
+    deceleration) at ``t0_s + t_peak_s`` and falls back to 0 at ``t0_s + duration_s``; 0
+    elsewhere.
     """
     _check_pos('t_peak_s', t_peak_s)
     _check_pos('duration_s', duration_s)
@@ -126,8 +132,10 @@ def triangular_shock(t_s: np.ndarray, peak: float = SHOCK_PEAK_M_S2,
 
 def multisine(n: int, fs_hz: float, psd_shape: Callable[[np.ndarray], np.ndarray],
               rms: float, rng: np.random.Generator) -> np.ndarray:
-    """Random-phase multisine of ``n`` samples: bin amplitudes sqrt(psd_shape(f)), uniform
-    random phases, scaled to ``rms`` (m/s^2). Periodic with period n/fs; zero mean.
+    """Return a random-phase multisine of ``n`` samples scaled to ``rms`` (m/s^2).
+
+    Bin amplitudes sqrt(psd_shape(f)), uniform random phases. Periodic with period n/fs; zero
+    mean.
     """
     f = np.fft.rfftfreq(n, 1.0 / fs_hz)
     amp = np.sqrt(np.maximum(psd_shape(f), 0.0))
@@ -215,9 +223,10 @@ def _stamps(n: int, fs_hz: float) -> np.ndarray:
 
 
 def ride_psd_x(speed_kmh: float) -> Callable[[np.ndarray], np.ndarray]:
-    """Target PSD shape of the fore-and-aft ride: lightly damped pitch mode at 1.6 Hz (Q 8,
-    damping ratio 0.06), a broader 1.5-2 Hz hump (Q 2 at 1.75 Hz) and a 0.5-20 Hz floor whose
-    level grows with speed (slat impacts).
+    """Return the target PSD shape of the fore-and-aft ride at ``speed_kmh``.
+
+    A lightly damped pitch mode at 1.6 Hz (Q 8, damping ratio 0.06), a broader 1.5-2 Hz hump
+    (Q 2 at 1.75 Hz) and a 0.5-20 Hz floor whose level grows with speed (slat impacts).
     """
     floor = 0.004 + 0.0008 * speed_kmh
     return lambda f: (_resonance(f, PITCH_PEAK_HZ, 8.0) + 0.08 * _resonance(f, 1.75, 2.0)
@@ -367,7 +376,10 @@ def make_bucket_loading(seed: int, fs_hz: float = 250.0, cycles: int = 10) -> Re
 
 
 def make_triangular_shock(seed: int, fs_hz: float = 500.0) -> Recording:
-    """The idealised shock of §2.3.2 (deterministic; ``seed`` unused, kept for uniformity)."""
+    """Build the idealised shock recording of §2.3.2.
+
+    Deterministic: ``seed`` is unused, kept for uniformity with the other recipes.
+    """
     pre, post = 1.0, 2.1
     total = pre + SHOCK_DURATION_S + post
     n = int(round(total * fs_hz))
@@ -385,8 +397,10 @@ def make_triangular_shock(seed: int, fs_hz: float = 500.0) -> Recording:
 
 
 def make_quarry_cycle(seed: int, fs_hz: float = 200.0) -> Recording:
-    """15-minute gravel-pit work (§2.1): 10 cycles of loading / carrying / emptying /
-    returning, proportions 20:30:10:30 s of a ~90 s cycle.
+    """Build 15 minutes of gravel-pit work (§2.1).
+
+    10 cycles of loading / carrying / emptying / returning, proportions 20:30:10:30 s of a
+    ~90 s cycle.
     """
     rng = np.random.default_rng(seed)
     ncyc = int(round(QUARRY_TOTAL_S / QUARRY_CYCLE_S))

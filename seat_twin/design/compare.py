@@ -128,8 +128,11 @@ class DesignRun:
     fs_hz: float
 
     def as_dict(self) -> dict:
-        """Return the run as a dict of its attributes (SEAT keys spelt ``SEAT1``, ``SEAT2``,
-        ``SEAT_vdv`` as in every JSON of the project)."""
+        """Return the run as a dict of its attributes, for JSON.
+
+        The SEAT keys are spelt ``SEAT1``, ``SEAT2``, ``SEAT_vdv`` (:data:`JSON_KEYS`), as in
+        every JSON of the project.
+        """
         d = asdict(self)
         return {JSON_KEYS.get(k, k): v for k, v in d.items()}
 

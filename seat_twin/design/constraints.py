@@ -1,4 +1,4 @@
-"""The four suspension design constraints of §5.2 (Fleury & Mistrot 2006) under a stationary sinusoid.
+"""The four suspension design constraints of §5.2 (Fleury & Mistrot 2006) for a stationary sinusoid.
 
 The man/seat model (friction and end stops left out, as in §5) is driven by a floor acceleration
 sinusoid at ``freq_hz`` (default 1.6 Hz, §5.1: the pitching frequency of the wheel loader) whose
@@ -134,6 +134,10 @@ class ConstraintValue:
 
     @property
     def name(self) -> str:
+        """Name of the constrained quantity, e.g. ``'lower-body transmissibility'``.
+
+        From :data:`CONSTRAINTS` by the §5.2 number ``constraint``.
+        """
         return CONSTRAINTS[self.constraint][0]
 
     @property
@@ -176,6 +180,25 @@ class ConstraintSet:
     shape: tuple[int, ...]
 
     def get(self, constraint: int, posture: str) -> ConstraintValue:
+        """Return the inequality of ``constraint`` in ``posture``.
+
+        Parameters
+        ----------
+        constraint : int
+            Constraint number of §5.2 (1..4).
+        posture : str
+            Backrest posture (``off``, ``lumbar`` or ``whole``).
+
+        Returns
+        -------
+        ConstraintValue
+            The (constraint, posture) item of ``items``.
+
+        Raises
+        ------
+        KeyError
+            The set holds no such (constraint, posture) pair.
+        """
         for it in self.items:
             if it.constraint == constraint and it.posture == posture:
                 return it
@@ -200,14 +223,18 @@ class ConstraintSet:
         return ok
 
     def violations(self, index=()) -> list[dict]:
-        """The violated inequalities at one ``index`` as dicts (constraint, posture, value,
-        limit, unit, margin, normalised_margin).
+        """Return the inequalities violated at one grid ``index``.
+
+        Each is a dict (constraint, posture, value, limit, unit, margin, normalised_margin), as
+        :meth:`ConstraintValue.at` gives it.
         """
         return [it.at(index) for it in self.items if not bool(np.asarray(it.satisfied)[index])]
 
     def margins(self, index=()) -> dict[str, dict[str, dict]]:
-        """``{"1": {"off": {value, limit, unit, margin, normalised_margin}, …}, …}`` at one
-        ``index``.
+        """Return the margins of every inequality at one grid ``index``.
+
+        Nested by constraint number, then posture:
+        ``{"1": {"off": {value, limit, unit, margin, normalised_margin}, …}, …}``.
         """
         out: dict[str, dict[str, dict]] = {}
         for it in self.items:

@@ -1,5 +1,6 @@
-"""The Ks–Cs design diagram of §5.2 / Fig. 12: feasible region, its bounding constraints, proposed
-designs.
+"""The Ks–Cs design diagram of §5.2 / Fig. 12.
+
+Its feasible region, the constraints that bound that region, and proposed designs.
 
 A rectangular grid of suspension stiffness Ks [N/m] × damping Cs [N·s/m] is evaluated with
 :func:`~seat_twin.design.constraints.evaluate_constraints` (one linear frequency-response call
@@ -125,6 +126,13 @@ class Design:
     on_grid_border: bool = False
 
     def to_dict(self) -> dict:
+        """Return the design as a JSON-able dict.
+
+        Keys ``ks`` [N/m], ``cs`` [N·s/m], ``feasible``, ``criterion``,
+        ``worst_normalised_margin`` [1], ``predicted_SEAT1`` [1], ``on_grid_border``,
+        ``margins`` (as :meth:`ConstraintSet.margins`) and ``violations`` (constraint, posture,
+        value, limit of each violated inequality).
+        """
         return {'ks': self.ks, 'cs': self.cs, 'feasible': self.feasible,
                 'criterion': self.criterion,
                 'worst_normalised_margin': self.worst_normalised_margin,
@@ -183,8 +191,16 @@ class DesignDiagram:
 
 def binding_constraints(cset: ConstraintSet, feasible: np.ndarray
                         ) -> tuple[tuple[int, str, int], ...]:
-    """(constraint, posture, count) of the inequalities crossing between a feasible cell and an
-    infeasible grid neighbour (4-neighbourhood), most frequent first; see the module doc.
+    """Return the inequalities that bound the feasible region, most frequent first.
+
+    Each is ``(constraint, posture, count)``: an inequality crossing between a feasible cell
+    and an infeasible grid neighbour (4-neighbourhood), ``count`` such crossings; see the
+    module doc.
+
+    Raises
+    ------
+    ValueError
+        ``feasible`` is not a 2-D (Ks x Cs) grid.
     """
     if feasible.ndim != 2:
         raise ValueError('binding_constraints needs a 2-D (Ks x Cs) grid')
@@ -274,7 +290,7 @@ def evaluate_design(params: TwinParams, ks: float, cs: float,
 
 
 def diagram_report(diag: DesignDiagram, evaluated: list[Design] = ()) -> dict:
-    """The JSON-able summary of a diagram (keys of ``seat-twin design --json``)."""
+    """Return the JSON-able summary of a diagram (keys of ``seat-twin design --json``)."""
     c = diag.conditions
     best = diag.max_margin
     return {

@@ -25,11 +25,13 @@ def _pyplot():
 
 def plot_design_diagram(diag: DesignDiagram, path: str | Path,
                         evaluated: Sequence[Design] = ()) -> Path:
-    """Draw the Ks–Cs plane: feasible region shaded, every (constraint, posture) boundary
-    (contour of margin 0) drawn and labelled ``(c) posture`` — binding ones thicker and with the
-    paper's letter a/b/c of Fig. 12 when it matches — evaluated designs (x, green = feasible,
-    red = not) and the proposed designs (star: max worst-case margin, diamond: lowest predicted
-    SEAT1). Ks in kN/m on x, Cs in N·s/m on y. Returns the written path.
+    """Draw the Ks–Cs plane of ``diag`` to ``path`` and return the written path.
+
+    Feasible region shaded, every (constraint, posture) boundary (contour of margin 0) drawn
+    and labelled ``(c) posture`` — binding ones thicker and with the paper's letter a/b/c of
+    Fig. 12 when it matches — evaluated designs (x, green = feasible, red = not) and the
+    proposed designs (star: max worst-case margin, diamond: lowest predicted SEAT1). Ks in
+    kN/m on x, Cs in N·s/m on y.
     """
     plt = _pyplot()
     path = Path(path)

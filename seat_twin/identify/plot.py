@@ -70,8 +70,9 @@ def plot_apparent_mass(estimate, path, model=None, model_label: str = 'model',
 
 
 def plot_fit(result, path, title: str | None = None) -> Path:
-    """Measured vs fitted apparent mass (Fig. 11 analogue) of a
-    :class:`~seat_twin.identify.fit.FitResult` to ``path``.
+    """Plot measured vs fitted apparent mass (Fig. 11 analogue) to ``path``.
+
+    ``result`` is a :class:`~seat_twin.identify.fit.FitResult`; returns the written path.
     """
     from seat_twin.model.params import PARAMETERS
 

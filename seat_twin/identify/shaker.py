@@ -70,8 +70,10 @@ BUNDLED = {
 
 def random_excitation(n_samples: int, fs_hz: float, band_hz=LAB_BAND_HZ, rms: float = LAB_RMS,
                       rng: np.random.Generator | None = None) -> np.ndarray:
-    """Gaussian random acceleration [m/s²] with a flat spectrum inside ``band_hz`` [Hz] and
-    none outside (FFT shaping of white noise), scaled to ``rms`` [m/s²] exactly.
+    """Return a Gaussian random acceleration [m/s²] band-limited to ``band_hz`` [Hz].
+
+    Flat spectrum inside ``band_hz`` and none outside (FFT shaping of white noise), scaled to
+    ``rms`` [m/s²] exactly.
     """
     rng = np.random.default_rng() if rng is None else rng
     lo, hi = band_hz
@@ -85,8 +87,10 @@ def random_excitation(n_samples: int, fs_hz: float, band_hz=LAB_BAND_HZ, rms: fl
 
 
 def locked_state_space(params: TwinParams):
-    """(A, B, C, D) of the body on a rigid seat: input frame acceleration [m/s²], outputs
-    [seat-pan force, backrest force] of the seat on the body [N], + forward.
+    """Return the state-space matrices (A, B, C, D) of the body on a rigid seat.
+
+    Input: frame acceleration [m/s²]; outputs: [seat-pan force, backrest force] of the seat on
+    the body [N], + forward.
     """
     sys_ = linear_system(params, locked=True)
     b = sys_.body
@@ -103,8 +107,9 @@ def locked_state_space(params: TwinParams):
 
 def simulate_stepper(params: TwinParams, accel: np.ndarray, fs_hz: float
                      ) -> dict[str, np.ndarray]:
-    """Same outputs as :func:`simulate_locked` from the twin's nonlinear stepper
-    (:func:`seat_twin.model.stepper.simulate`, RK4 with event location) with
+    """Compute the outputs of :func:`simulate_locked` with the twin's nonlinear stepper.
+
+    The stepper is :func:`seat_twin.model.stepper.simulate` (RK4 with event location), run with
     ``suspension.locked = True``.
     """
     from seat_twin.model.stepper import simulate
@@ -119,11 +124,17 @@ ROUTES = ('lsim', 'stepper')
 
 
 def simulate_locked(params: TwinParams, accel: np.ndarray, fs_hz: float) -> dict[str, np.ndarray]:
-    """Forces [N] of a rigid (locked) seat on the body for the frame acceleration ``accel``
-    [m/s²] sampled at ``fs_hz``, from rest, by the first-order-hold discretisation of
-    :func:`locked_state_space` (exact for piecewise-linear input).
+    """Compute the forces [N] of a rigid (locked) seat on the body for a frame acceleration.
 
-    Returns dict with ``seat_pan_force``, ``backrest_force``, ``body_force`` (their sum).
+    ``accel`` [m/s²] is sampled at ``fs_hz`` [Hz]; the body starts from rest. The model is the
+    first-order-hold discretisation of :func:`locked_state_space` (exact for piecewise-linear
+    input).
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``seat_pan_force``, ``backrest_force``, ``body_force`` (their sum) [N], each shaped
+        like ``accel``; + forward.
     """
     from scipy.signal import cont2discrete, lfilter, ss2tf
 

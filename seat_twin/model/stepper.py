@@ -25,10 +25,11 @@ Forces on the suspension's mobile part, + forward (x positive forward, SI units)
   the load; ``stuck`` is False).
 
 Outputs (per input sample, at the sample instants): absolute accelerations
-``seat_frame_accel = z̈0 + a_f``, ``lower_body_accel = z̈1 + a_f``, ``upper_body_accel = z̈1 + L θ̈ + a_f``
-(upper-body centre of gravity), travel z0 and its velocity, the four suspension forces above,
-``seat_pan_force = −(K1 φ(d) + C1 ḋ)`` and ``backrest_force = −(K3' d + C3' ḋ)`` (force of the
-seat on the body, + forward), ``stuck`` and ``end_stop_contact``.
+``seat_frame_accel = z̈0 + a_f``, ``lower_body_accel = z̈1 + a_f``,
+``upper_body_accel = z̈1 + L θ̈ + a_f`` (upper-body centre of gravity), travel z0 and its
+velocity, the four suspension forces above, ``seat_pan_force = −(K1 φ(d) + C1 ḋ)`` and
+``backrest_force = −(K3' d + C3' ḋ)`` (force of the seat on the body, + forward), ``stuck``
+and ``end_stop_contact``.
 
 Numerical method
 ----------------
@@ -146,8 +147,9 @@ def _connector(W, o, P):
 
 @njit(cache=True, inline='always')
 def _holding(W, o, af, P, es):
-    """D [N]: net force on the mobile part other than friction, at ż0 = 0 (W[o+1] must be
-    0 for the connector damping to be the stuck one).
+    """Return D [N], the net force on the mobile part other than friction, at ż0 = 0.
+
+    W[o+1] must be 0 for the connector damping to be the stuck one.
     """
     g = _connector(W, o, P)[0]
     z0 = W[o]
@@ -159,8 +161,10 @@ def _holding(W, o, af, P, es):
 
 @njit(cache=True, inline='always')
 def _rhs(W, o, af, P, stuck, s, es, do):
-    """W[do:do+11] = d/dt of the augmented state W[o:o+11] (motion + energy quadratures) in
-    mode (stuck, s, es) under floor acceleration af.
+    """Write d/dt of the augmented state W[o:o+11] into W[do:do+11].
+
+    The augmented state is motion + energy quadratures; mode (stuck, s, es), floor
+    acceleration af.
     """
     g, d, dd, phi, th, thd = _connector(W, o, P)
     w0 = W[o + 4]
@@ -248,7 +252,7 @@ def _events(W, o, af, P, stuck, s, es, og):
 
 @njit(cache=True)
 def _switch(k, W, af, P, stuck, s, es):
-    """New mode after guard ``k`` crossed at the state W[_OX:] (may zero ż0)."""
+    """Return the new mode after guard ``k`` crossed at the state W[_OX:] (may zero ż0)."""
     if k == 0:
         if stuck != 0:                       # breakaway, in the direction of D
             dh = _holding(W, _OX, af, P, es)
@@ -299,8 +303,10 @@ def _settle(W, af, P):
 
 @njit(cache=True)
 def _rk4(W, th0, th1, a0, a1, T, P, stuck, s, es):
-    """One classical RK4 step of W[_OX:] (slope W[_OK1:] at its start) from fraction th0 to
-    th1 of the sample interval, into W[_OX1:].
+    """Take one classical RK4 step of W[_OX:] into W[_OX1:].
+
+    The step goes from fraction th0 to th1 of the sample interval; W[_OK1:] holds the slope at
+    its start.
     """
     h = (th1 - th0) * T
     afm = _af(0.5 * (th0 + th1), a0, a1)
@@ -323,9 +329,10 @@ def _rk4(W, th0, th1, a0, a1, T, P, stuck, s, es):
 
 @njit(cache=True, inline='always')
 def _interp(W, th0, th1, th, T):
-    """W[_OXI:_OXI+6] = cubic Hermite interpolant, at fraction th of the sample interval
-    (length T), of the step th0 -> th1 from W[_OX:] to W[_OX1:] with slopes W[_OK1:],
-    W[_OF1:].
+    """Write the cubic Hermite interpolant of the last step, at fraction th, to W[_OXI:_OXI+6].
+
+    th is a fraction of the sample interval (length T); the step th0 -> th1 goes from W[_OX:]
+    to W[_OX1:] with slopes W[_OK1:], W[_OF1:].
     """
     h = (th1 - th0) * T
     t = (th - th0) / (th1 - th0)
@@ -341,8 +348,10 @@ def _interp(W, th0, th1, th, T):
 
 @njit(cache=True)
 def _locate(k, W, th0, th1, th_hi, a0, a1, T, P, stuck, s, es):
-    """Fraction of the interval just after guard k's zero in [th0, th_hi], on the cubic
-    Hermite interpolant of the step th0 -> th1; bisection (guard ≤ 0 at th0, > 0 at th_hi).
+    """Return the fraction of the interval just after guard k's zero in [th0, th_hi].
+
+    Bisection (guard ≤ 0 at th0, > 0 at th_hi) on the cubic Hermite interpolant of the step
+    th0 -> th1.
     """
     lo = th0
     hi = th_hi
@@ -428,8 +437,10 @@ def _interval(W, a0, a1, T, nsub, P, stuck, s, es, k1_valid):
 
 @njit(cache=True)
 def _output(W, af, P, stuck, s, es, out, stuck_out, es_out, i, k1_valid):
-    """Write the outputs of sample i from the state W[_OX:]; W[_OK1:] holds (if k1_valid) or
-    receives its slope, which is also the first k1 of the next interval.
+    """Write the outputs of sample i from the state W[_OX:].
+
+    W[_OK1:] holds (if k1_valid) or receives its slope, which is also the first k1 of the next
+    interval.
     """
     if not k1_valid:
         _rhs(W, _OX, af, P, stuck, s, es, _OK1)
@@ -468,8 +479,9 @@ def _output(W, af, P, stuck, s, es, out, stuck_out, es_out, i, k1_valid):
 
 @njit(cache=True)
 def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
-    """Advance the stepper over samples ``a``; returns -1, or the index of the first
-    non-finite sample (state untouched).
+    """Advance the stepper over samples ``a``.
+
+    Returns -1, or the index of the first non-finite sample (state untouched).
     """
     n = a.shape[0]
     for i in range(n):
@@ -514,7 +526,7 @@ def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
 
 @njit(cache=True)
 def _stored(x, P):
-    """Stored energy [J] of state x[0:6]: relative kinetic + springs + buffers."""
+    """Return the stored energy [J] of state x[0:6]: relative kinetic + springs + buffers."""
     g, d, dd, phi, th, thd = _connector(x, 0, P)
     z0 = x[0]
     v0 = x[1]
@@ -543,16 +555,28 @@ def _stored(x, P):
 # =========================================================================================
 @dataclass(slots=True)
 class StepOutput:
-    """Per-sample outputs of :class:`TwinStepper` ((N,) float64 arrays unless noted; SI,
-    + forward). Arrays are fresh per call (views into one block), safe to keep.
+    """Per-sample outputs of :class:`TwinStepper`.
 
-    seat_frame_accel, lower_body_accel, upper_body_accel : absolute accelerations [m/s²] of the
-        suspension's mobile part, the lower body and the upper-body centre of gravity.
-    travel : z0, suspension travel relative to the floor [m]; travel_velocity : ż0 [m/s].
-    spring_force, damper_force, friction_force, end_stop_force : forces on the mobile part [N].
-    seat_pan_force, backrest_force : force of the seat pan / backrest on the body [N].
-    stuck : (N,) bool, slide stuck by friction. end_stop_contact : (N,) int8, +1 forward stop,
-        −1 rear stop, 0 none.
+    (N,) float64 arrays unless noted; SI, + forward. Arrays are fresh per call (views into one
+    block), safe to keep.
+
+    Attributes
+    ----------
+    seat_frame_accel, lower_body_accel, upper_body_accel : numpy.ndarray
+        Absolute accelerations [m/s²] of the suspension's mobile part, the lower body and the
+        upper-body centre of gravity.
+    travel : numpy.ndarray
+        z0, suspension travel relative to the floor [m].
+    travel_velocity : numpy.ndarray
+        ż0 [m/s].
+    spring_force, damper_force, friction_force, end_stop_force : numpy.ndarray
+        Forces on the mobile part [N].
+    seat_pan_force, backrest_force : numpy.ndarray
+        Force of the seat pan / backrest on the body [N].
+    stuck : numpy.ndarray of bool, shape (N,)
+        Slide stuck by friction.
+    end_stop_contact : numpy.ndarray of int8, shape (N,)
+        +1 forward stop, −1 rear stop, 0 none.
     """
 
     seat_frame_accel: np.ndarray
