@@ -25,11 +25,13 @@ def _pyplot():
 
 def plot_design_diagram(diag: DesignDiagram, path: str | Path,
                         evaluated: Sequence[Design] = ()) -> Path:
-    """Draw the Ks–Cs plane: feasible region shaded, every (constraint, posture) boundary
-    (contour of margin 0) drawn and labelled ``(c) posture`` — binding ones thicker and with the
-    paper's letter a/b/c of Fig. 12 when it matches — evaluated designs (x, green = feasible,
-    red = not) and the proposed designs (star: max worst-case margin, diamond: lowest predicted
-    SEAT1). Ks in kN/m on x, Cs in N·s/m on y. Returns the written path.
+    """Draw the Ks–Cs plane of ``diag`` to ``path`` and return the written path.
+
+    Feasible region shaded, every (constraint, posture) boundary (contour of margin 0) drawn
+    and labelled ``(c) posture`` — binding ones thicker and with the paper's letter a/b/c of
+    Fig. 12 when it matches — evaluated designs (x, green = feasible, red = not) and the
+    proposed designs (star: max worst-case margin, diamond: lowest predicted SEAT1). Ks in
+    kN/m on x, Cs in N·s/m on y.
     """
     plt = _pyplot()
     path = Path(path)
@@ -121,7 +123,7 @@ def plot_seat_bars(results: Sequence, path: str | Path, paper_ratio: float = 0.5
         vals = [getattr(r, attr) for _, attr in metrics]
         bars = ax.bar(x + (i - (n - 1) / 2) * width, vals, width, label=r.label,
                       color=shades[i % len(shades)], edgecolor='black')
-        for b, v in zip(bars, vals):
+        for b, v in zip(bars, vals, strict=True):
             ax.annotate(f'{v:.2f}', (b.get_x() + b.get_width() / 2, v), ha='center',
                         va='bottom', fontsize=7)
     if n >= 2:   # the paper's Fig. 13 outcome: the proposed design at about half the original

@@ -70,8 +70,9 @@ def plot_apparent_mass(estimate, path, model=None, model_label: str = 'model',
 
 
 def plot_fit(result, path, title: str | None = None) -> Path:
-    """Measured vs fitted apparent mass (Fig. 11 analogue) of a
-    :class:`~seat_twin.identify.fit.FitResult` to ``path``.
+    """Plot measured vs fitted apparent mass (Fig. 11 analogue) to ``path``.
+
+    ``result`` is a :class:`~seat_twin.identify.fit.FitResult`; returns the written path.
     """
     from seat_twin.model.params import PARAMETERS
 
@@ -80,7 +81,8 @@ def plot_fit(result, path, title: str | None = None) -> Path:
     _mag_phase(ax_m, ax_p, f, result.measured, result.sigma, label='measured (±2σ)',
                marker='.', ls='none', ms=4)
     text = ', '.join(f'{n.split(".")[-1]} = {v:.4g} ± {s:.2g} {PARAMETERS[n].unit}'
-                     for n, v, s in zip(result.names, result.values, result.standard_errors))
+                     for n, v, s in zip(result.names, result.values, result.standard_errors,
+                                       strict=True))
     _mag_phase(ax_m, ax_p, f, result.fitted, None, label='fitted model', color='k', lw=1.2)
     ax_m.set_ylabel('|F/a| [kg]')
     ax_p.set_ylabel('phase [deg]')
