@@ -70,3 +70,36 @@ def check_sample_rate_hz(fs_hz: float) -> float:
 
 
 __all__ = ['check_signal', 'check_sample_rate_hz']
+
+
+def check_uniform_stamps(t_ns, period_ns: float, what: str, needed_by: str,
+                         tolerance: float = 0.05) -> None:
+    """Raise a :class:`SignalError` if stamp intervals stray from ``period_ns``.
+
+    Parameters
+    ----------
+    t_ns : array_like of int, shape (N,)
+        Header stamps [ns].
+    period_ns : float
+        Sample period [ns] the record should keep.
+    what : str
+        The record, for the message (file and topic).
+    needed_by : str
+        What needs uniform sampling, for the message (e.g. ``'Welch spectra'``).
+    tolerance : float
+        Largest accepted relative deviation of an interval from ``period_ns`` [1].
+
+    Raises
+    ------
+    SignalError
+        An interval differs from the period by more than ``tolerance``: how many, the first
+        one and its length.
+    """
+    d = np.diff(np.asarray(t_ns, dtype=np.int64)).astype(np.float64)
+    bad = np.flatnonzero(np.abs(d - period_ns) > tolerance * period_ns)
+    if bad.size:
+        i = int(bad[0])
+        raise SignalError(f'{what} is not uniformly sampled: {bad.size} interval(s) differ from '
+                          f'{period_ns * 1e-6:.6g} ms by more than {100 * tolerance:g} %, first '
+                          f'between samples {i} and {i + 1} ({d[i] * 1e-6:.6g} ms); '
+                          f'{needed_by} need(s) a uniform record', quantity='record')

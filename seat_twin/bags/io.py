@@ -63,6 +63,7 @@ from seat_twin.bags.cdr import (
     encode,
 )
 from seat_twin.bags.rate import fit_rate
+from seat_twin.checks import check_uniform_stamps
 from seat_twin.errors import BagError, ParameterError, SignalError
 
 # Which 3-vector write_bag fills for each type.
@@ -712,15 +713,8 @@ def resample(series: Sequence[Series], fs_hz: float, *, max_denominator: int = 1
         if s.t_ns.shape != s0.t_ns.shape or np.any(s.t_ns != s0.t_ns):
             raise SignalError(f'{s.path}: {s.topic} {s.field} is not on the stamps of '
                               f'{s0.field}; resample one clock at a time')
-    d = np.diff(s0.t_ns).astype(float)
-    med = float(np.median(d))
-    bad = np.flatnonzero(np.abs(d - med) > 0.05 * med)
-    if bad.size:
-        i = int(bad[0])
-        raise SignalError(f'{s0.path}: topic {s0.topic!r} is not uniformly sampled: '
-                          f'{bad.size} interval(s) differ from {med * 1e-6:.3f} ms by more '
-                          f'than 5 %, first between samples {i} and {i + 1} '
-                          f'({d[i] * 1e-6:.3f} ms); resampling needs a uniform record')
+    med = float(np.median(np.diff(s0.t_ns)))
+    check_uniform_stamps(s0.t_ns, med, f'{s0.path}: topic {s0.topic!r}', 'resampling')
     fs_in = 1e9 / med
     ratio = Fraction(fs_hz / fs_in).limit_denominator(max_denominator)
     if ratio == 0 or abs(float(ratio) * fs_in - fs_hz) > 1e-6 * fs_hz:

@@ -49,7 +49,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from seat_twin.checks import check_signal
+from seat_twin.checks import check_signal, check_uniform_stamps
 from seat_twin.errors import ParameterError, SignalError
 
 log = logging.getLogger(__name__)
@@ -440,14 +440,7 @@ def align_channels(accel, force) -> tuple[np.ndarray, np.ndarray, float, int]:
                           'acquisition clock (same rate and stamps)')
     period = 1e9 / fa
     for s in (accel, force):
-        d = np.diff(s.t_ns).astype(float)
-        bad = np.flatnonzero(np.abs(d - period) > 0.05 * period)
-        if bad.size:
-            i = int(bad[0])
-            raise SignalError(f'{s.path}: topic {s.topic!r} is not uniformly sampled: '
-                              f'{bad.size} interval(s) differ from {period * 1e-6:g} ms by more '
-                              f'than 5 %, first between samples {i} and {i + 1} '
-                              f'({d[i] * 1e-6:g} ms); Welch spectra need a uniform record')
+        check_uniform_stamps(s.t_ns, period, f'{s.path}: topic {s.topic!r}', 'Welch spectra')
     ta, tf = accel.t_ns, force.t_ns
     offset = float(tf[0] - ta[0]) / period
     shift = int(round(offset))
