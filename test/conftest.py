@@ -35,3 +35,15 @@ os.environ.setdefault('MPLBACKEND', 'Agg')
 def ros_domain_id() -> int:
     """Return the ROS domain id this test run owns."""
     return int(os.environ['ROS_DOMAIN_ID'])
+
+
+@pytest.fixture
+def ctx(ros_domain_id):
+    """Yield an rclpy ``Context`` of its own on this run's domain (in-process node tests)."""
+    rclpy = pytest.importorskip('rclpy')
+    from rclpy.context import Context
+
+    c = Context()
+    rclpy.init(context=c, domain_id=ros_domain_id)
+    yield c
+    rclpy.try_shutdown(context=c)

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 rclpy = pytest.importorskip('rclpy')
-from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 
@@ -20,14 +19,6 @@ from seat_twin.model.params import PARAMETERS, TwinParams  # noqa: E402
 from seat_twin.nodes._common import block_message as pack  # noqa: E402
 
 T0 = 1_136_073_600_000_000_000
-
-
-@pytest.fixture
-def ctx(ros_domain_id):
-    c = Context()
-    rclpy.init(context=c, domain_id=ros_domain_id)
-    yield c
-    rclpy.try_shutdown(context=c)
 
 
 def _spin(ex, cond, timeout=10.0):

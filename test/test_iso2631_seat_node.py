@@ -60,16 +60,6 @@ def test_source_evaluator_weights_each_channel_once_and_matches_offline():
 rclpy = pytest.importorskip('rclpy')
 
 
-@pytest.fixture
-def ctx(ros_domain_id):
-    from rclpy.context import Context
-
-    c = Context()
-    rclpy.init(context=c, domain_id=ros_domain_id)
-    yield c
-    rclpy.try_shutdown(context=c)
-
-
 def test_seat_node_publishes_every_seat_axis_av_and_a8_with_its_exposure(ctx):
     from geometry_msgs.msg import AccelStamped
     from rclpy.executors import SingleThreadedExecutor
