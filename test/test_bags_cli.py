@@ -30,7 +30,12 @@ def test_info_on_real_rosbag2_sqlite3(capsys):
 
 
 def _header_rate_and_gaps(path, topic, factor=2.0):
-    """Return the reference rate and gaps: rosbags-decoded header stamps, 1 / median interval."""
+    """Return the reference rate and gaps of rosbags-decoded header stamps.
+
+    The rate is the least-squares slope of stamp on sample number (``numpy.polyfit``), valid
+    because no sample of these recordings is missing (every interval < 1.5 mean periods,
+    asserted); a gap is an interval longer than ``factor`` periods.
+    """
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
     with AnyReader([Path(path)], default_typestore=get_typestore(Stores.ROS2_JAZZY)) as r:
@@ -38,8 +43,9 @@ def _header_rate_and_gaps(path, topic, factor=2.0):
         t = np.array([(lambda m: m.header.stamp.sec * 10**9 + m.header.stamp.nanosec)(
             r.deserialize(raw, c.msgtype)) for c, _t, raw in r.messages(connections=conns)])
     d = np.diff(t)
-    med = np.median(d[d > 0])
-    return 1e9 / med, int(np.count_nonzero(d > factor * med)), d.max() * 1e-9
+    assert d.max() < 1.5 * (t[-1] - t[0]) / (t.size - 1), 'a sample is missing: not a reference'
+    period = np.polyfit(np.arange(t.size), t - t[0], 1)[0]
+    return 1e9 / period, int(np.count_nonzero(d > factor * period)), d.max() * 1e-9
 
 
 def test_info_on_real_ros1_bag(capsys):
@@ -59,11 +65,13 @@ def test_info_on_real_ros1_bag(capsys):
     assert info['duration_s'] == pytest.approx(29.986, abs=1e-3)
     assert info['storage'] == 'ros1'
     # sample rate and gaps from the header stamps (every topic here has a header), against
-    # the stamps as rosbags decodes them: exact (same integers, same median)
+    # the stamps as rosbags decodes them (odom: 10.0001 Hz; the median interval, the old
+    # estimator, said 10.094 Hz for its irregular stamps)
     for topic, t in top.items():
         rate, gaps, max_gap = _header_rate_and_gaps(HUSKY, topic)
         assert t['stamp_source'] == 'header' and t['serialization_format'] == 'ros1'
-        assert (t['rate_hz'], t['gaps'], t['max_gap_s']) == (rate, gaps, max_gap), topic
+        assert t['rate_hz'] == pytest.approx(rate, rel=1e-12), topic
+        assert (t['gaps'], t['max_gap_s']) == (gaps, max_gap), topic
 
 
 def test_info_shows_what_ros2_bag_info_shows(capsys):

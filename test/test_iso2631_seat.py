@@ -18,6 +18,7 @@ from seat_twin.iso2631 import (
     seat2_from_rms,
     seat_factors,
 )
+from seat_twin.iso2631.seat import seat_factors_for_axis
 
 FS = 500.0
 WD_8HZ, WC_8HZ = 0.253, 0.891  # ISO 2631-1 Table 3 (Wd) and Table 4 (Wc) at 8 Hz
@@ -205,3 +206,15 @@ def test_seat_input_errors():
     with pytest.raises(SignalError):
         r2.update(base[100:200], bad[100:200] * np.nan)
     assert r2.n_samples == 100
+
+
+def test_a_channel_that_was_not_recorded_is_refused_not_given_seat_0():
+    # a fore-and-aft rig records no z on the seat: exact zeros. SEAT 0 (or inf for the base)
+    # would look like a result; it must be an error naming the channel.
+    fs = 500.0
+    t = np.arange(int(10 * fs)) / fs
+    x = np.sin(2 * np.pi * 2.0 * t)
+    with pytest.raises(SignalError, match='seat acceleration is exactly 0'):
+        seat_factors_for_axis(x, np.zeros_like(x), fs, axis='z')
+    with pytest.raises(SignalError, match='base acceleration is exactly 0'):
+        seat_factors_for_axis(np.zeros_like(x), x, fs, axis='x')

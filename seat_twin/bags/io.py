@@ -540,19 +540,32 @@ def _header_stamps(reader, msgtype: str, raws: list[bytes]) -> np.ndarray | None
 
 
 def _intervals(t: np.ndarray, gap_factor: float) -> dict[str, Any]:
-    """Rate, gaps and order problems of a stamp sequence."""
+    """Return rate (the one estimator, ``fit_rate``), gaps and order problems of stamps."""
     d = np.diff(t)
-    pos = d[d > 0]
-    med = float(np.median(pos)) if pos.size else math.nan
-    gaps = np.flatnonzero(d > gap_factor * med) if pos.size else np.zeros(0, int)
+    try:
+        rate = fit_rate(t).fs_hz
+    except SignalError:   # fewer than two increasing stamps
+        rate = math.nan
+    gaps = np.flatnonzero(d > gap_factor * 1e9 / rate) if math.isfinite(rate) else \
+        np.zeros(0, int)
     return {
-        'rate_hz': 1e9 / med if pos.size else math.nan,
+        'rate_hz': rate,
         'gaps': int(gaps.size),
         'max_gap_s': float(d.max()) * 1e-9 if d.size else 0.0,
         'first_gap_at_s': float(t[gaps[0]] - t[0]) * 1e-9 if gaps.size else None,
         'backwards': int(np.count_nonzero(d < 0)),
         'repeated': int(np.count_nonzero(d == 0)),
     }
+
+
+def _receive_rate_hz(log_ns: np.ndarray) -> float:
+    """Return 1 / median positive interval of the receive (log) times [Hz].
+
+    How often messages arrived, not the sample rate; nan with fewer than two distinct times.
+    """
+    d = np.diff(log_ns)
+    d = d[d > 0]
+    return 1e9 / float(np.median(d)) if d.size else math.nan
 
 
 def bag_info(path: str | Path, gap_factor: float = 2.0) -> dict[str, Any]:
@@ -563,8 +576,8 @@ def bag_info(path: str | Path, gap_factor: float = 2.0) -> dict[str, Any]:
     path : str or Path
         rosbag2 directory, ``.mcap`` or ROS 1 ``.bag``.
     gap_factor : float
-        A gap is an interval between consecutive stamps longer than ``gap_factor`` x the
-        median positive interval.
+        A gap is an interval between consecutive stamps longer than ``gap_factor`` sample
+        periods.
 
     Returns
     -------
@@ -576,9 +589,10 @@ def bag_info(path: str | Path, gap_factor: float = 2.0) -> dict[str, Any]:
         ``recovered`` (None, or what was recovered from a cut MCAP file) and ``topics``: per
         topic ``topic``, ``type``, ``count``, ``serialization_format``, ``stamp_source``
         (``'header'``, or ``'log'`` for types without a header: then the rate and gaps below
-        are of the log times), ``rate_hz`` (1 / median interval of the stamps), ``duration_s``,
+        are of the log times), ``rate_hz`` (:func:`seat_twin.bags.rate.fit_rate` of the stamps),
+        ``duration_s``,
         ``gaps``, ``max_gap_s``, ``first_gap_at_s``, ``backwards``, ``repeated`` (stamp
-        intervals < 0 and == 0) and ``receive_rate_hz`` (from the log times).
+        intervals < 0 and == 0) and ``receive_rate_hz`` (1 / median interval of the log times).
 
     Raises
     ------
@@ -629,7 +643,7 @@ def bag_info(path: str | Path, gap_factor: float = 2.0) -> dict[str, Any]:
                 'serialization_format': ','.join(sorted(fmts[topic])),
                 'stamp_source': src, **iv,
                 'duration_s': float(t.max() - t.min()) * 1e-9 if t.size else 0.0,
-                'receive_rate_hz': _intervals(lt, gap_factor)['rate_hz'],
+                'receive_rate_hz': _receive_rate_hz(lt),
             })
         distro = getattr(reader, 'ros_distro', None)
     finally:

@@ -111,7 +111,7 @@ def register(subparsers) -> None:
     _add_bag_path(info)
     info.add_argument('--json', action='store_true', help='print one JSON object')
     info.add_argument('--gap-factor', type=float, default=2.0,
-                      help='a gap is an interval > FACTOR x the median interval (default 2)')
+                      help='a gap is an interval > FACTOR sample periods (default 2)')
     info.set_defaults(func=_info, option_for={'gap_factor': '--gap-factor'})
 
     ex = sub.add_parser('export', help='export a topic to CSV (optionally resampled)')
@@ -402,8 +402,8 @@ def _info(args) -> int:
     if not info['topics']:
         lines.append(f"{'Topic information:':{w}s}(none)")
     lines.append('')
-    lines.append(f'Sample rate and gaps from header stamps (rate = 1 / median interval; '
-                 f'gap = interval > {args.gap_factor:g} x median):')
+    lines.append(f'Sample rate and gaps from header stamps (rate: least-squares fit of stamp on '
+                 f'sample index; gap = interval > {args.gap_factor:g} periods):')
     tw = max([len(t['topic']) for t in info['topics']] + [5])
     lines.append(f"  {'topic':{tw}s} {'rate [Hz]':>10s} {'span [s]':>10s} {'gaps':>5s} "
                  f"{'max interval [s]':>16s} {'backwards':>9s} {'repeated':>8s}")

@@ -104,6 +104,14 @@ def _check_channels(base, seat, back, fs_hz, *, allow_empty=False):
     if len(set(lengths.values())) != 1:
         raise SignalError(f'SEAT channels must have equal lengths (same samples, same time '
                           f'base); got {lengths}')
+    if not allow_empty:
+        # a channel of exact zeros was not recorded (e.g. z on a fore-and-aft rig): its SEAT
+        # would print as 0 or infinity, a number that looks like a result
+        for name, x in (('base', b), ('seat', s), ('back', k)):
+            if x is not None and x.size and not np.any(x):
+                raise SignalError(f'{name} acceleration is exactly 0 in all {x.size} samples: '
+                                  'the channel was not recorded (choose the recorded axis or '
+                                  'topic); SEAT is undefined', quantity=name)
     return b, s, k
 
 
