@@ -15,8 +15,8 @@ import math
 import numpy as np
 import pytest
 
-from seat_twin.graph.guard import InputGuard
 from seat_twin.bags.rate import FIRST_ESTIMATE_SAMPLES, REFINE_AT, fit_rate
+from seat_twin.graph.guard import InputGuard
 
 
 def _rates(stamps, fs_hz):
@@ -202,3 +202,67 @@ def test_a_source_of_one_sample_has_no_rate():
     c = guard.counters
     assert (c.restarts, c.no_rate, c.samples_out) == (1, 1, 2)
     assert len(segs) == 1 and segs[0].restart and segs[0].fs_hz == pytest.approx(500.0 / 3)
+
+
+@pytest.mark.parametrize('fs_hz', [500.0, None])
+@pytest.mark.parametrize('nan_policy', ['hold', 'skip'])
+def test_sample_by_sample_pushes_equal_the_sample_loop(nan_policy, fs_hz):
+    """Pushes of 1-3 samples (the live per-sample path) equal the sample loop too.
+
+    Once the rate is known they go through the guard's plain-Python form; with the rate
+    estimated the streams cross the refinements at 256 and 1024 samples.
+    """
+    rng = np.random.default_rng(11)
+    for trial in range(40 if fs_hz else 12):
+        n = int(rng.integers(2, 600 if fs_hz else 2500))
+        t, v = anomalous_stream(rng, n)
+        if not fs_hz and trial % 2 == 0:
+            t = t + rng.integers(-60_000, 60_000, n)
+        loss = bool(trial % 2)
+        guard = InputGuard(fs_hz=fs_hz, nan_policy=nan_policy, loss_from_stamps=loss)
+        got, a = [], 0
+        while a < n:
+            b = min(n, a + int(rng.integers(1, 4)))
+            got += guard.push(t[a:b], v[a:b])
+            a = b
+        got += guard.flush()
+        want, counters = reference_guard(t, v, fs_hz, nan_policy, loss_from_stamps=loss)
+        joined = [s for s in _join(got) if len(s[0])]
+        want = [w for w in want if w[0]]
+        assert [len(g[0]) for g in joined] == [len(w[0]) for w in want]
+        for g, w in zip(joined, want, strict=True):
+            for k in (0, 1, 2, 4):
+                np.testing.assert_array_equal(g[k], w[k])
+        got_c = guard.counters.as_dict()
+        assert got_c.pop('gap_s') == pytest.approx(counters.pop('gap_s'), rel=1e-12, abs=1e-15)
+        assert got_c == counters
+
+
+def test_plain_python_form_equals_the_vectorised_form_exactly(monkeypatch):
+    """Pushes of 1-5 samples with and without the plain-Python form give the same result.
+
+    Identical segments (restart flags included), rates and counters, bit for bit.
+    """
+    import seat_twin.graph.guard as G
+
+    rng = np.random.default_rng(3)
+    for trial in range(20):
+        n = int(rng.integers(100, 3000))
+        t, v = anomalous_stream(rng, n)
+        t = t + rng.integers(-60_000, 60_000, n)
+        cuts = np.cumsum(rng.integers(1, 6, n))
+        cuts = np.r_[0, cuts[cuts < n], n]
+        runs = []
+        for small in (G.SMALL_PUSH, 0):
+            monkeypatch.setattr(G, 'SMALL_PUSH', small)
+            guard = InputGuard(fs_hz=None if trial % 2 else 500.0,
+                               nan_policy=('hold', 'skip')[trial % 3 == 0],
+                               loss_from_stamps=bool(trial % 4 == 1))
+            segs = []
+            for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+                segs += guard.push(t[a:b], v[a:b])
+            segs += guard.flush()
+            runs.append(([(s.stamp_ns.tolist(), s.values.tolist(), s.held.tolist(), s.restart,
+                           s.fs_hz) for s in segs], guard.counters.as_dict(), guard.fs_hz))
+        assert runs[0][0] == runs[1][0]
+        assert runs[0][1:] == runs[1][1:]

@@ -319,6 +319,7 @@ class RateTracker:
         self.n_added = 0
         self.n_taken = 0
         self._stamps: list[np.ndarray] = []
+        self._loose: list[int] = []     # stamps of add_one not yet gathered into _stamps
         self._kept = 0
         if self.declared_hz is not None:
             self.estimate: RateEstimate | None = declared(self.declared_hz)
@@ -356,7 +357,13 @@ class RateTracker:
             self.estimate is not None and self._next_refine >= len(self.refine_at))
 
     def _prefix(self, n: int) -> np.ndarray:
+        self._gather()
         return np.concatenate(self._stamps)[:n] if self._stamps else np.zeros(0, np.int64)
+
+    def _gather(self) -> None:
+        if self._loose:
+            self._stamps.append(np.array(self._loose, dtype=np.int64))
+            self._loose = []
 
     # ------------------------------------------------------------------ feeding
     def add(self, stamps_ns) -> None:
@@ -367,8 +374,32 @@ class RateTracker:
         self.n_added += int(t.size)
         if self.final:
             return
+        self._gather()
         self._stamps.append(t)
         self._kept += int(t.size)
+        self._refit()
+
+    def add_one(self, stamp_ns: int) -> None:
+        """Add the stamp of one sample: :meth:`add` of a single stamp, without array overhead.
+
+        The per-sample path of a live node (one message, one sample) calls this 1000 times a
+        second; the stamps are gathered into an array only when a fit needs them.
+        """
+        self.n_added += 1
+        if self.final:
+            return
+        self._loose.append(int(stamp_ns))
+        self._kept += 1
+        k = self._kept
+        if ((self.estimate is None and k >= self.first)
+                or (self.estimate is not None and self._next_refine < len(self.refine_at)
+                    and k >= self.refine_at[self._next_refine])
+                or len(self._loose) >= 4096):
+            self._gather()
+            self._refit()
+
+    def _refit(self) -> None:
+        """Fit what the stamps kept so far call for; drop the stamps once the rate is final."""
         if self.estimate is None and self._kept >= self.first:
             self._fit(self.first, 0)
         while (self.estimate is not None and self._next_refine < len(self.refine_at)
@@ -376,7 +407,7 @@ class RateTracker:
             r = self.refine_at[self._next_refine]
             self._fit(r, r)
         if self.final:
-            self._stamps, self._kept = [], 0
+            self._stamps, self._loose, self._kept = [], [], 0
         elif len(self._stamps) > 64:
             self._stamps = [np.concatenate(self._stamps)]
 
@@ -414,11 +445,28 @@ class RateTracker:
         if n > self.n_added - self.n_taken:
             raise RuntimeError(f'RateTracker.take({n}): only {self.n_added - self.n_taken} '
                                'samples added and not taken')
+        last_start, last = self._schedule[-1]
+        if last_start <= self.n_taken:      # one rate for all of them (the usual case)
+            self.n_taken += n
+            return np.full(n, last.fs_hz)
         idx = np.arange(self.n_taken, self.n_taken + n)
         starts = np.array([s for s, _ in self._schedule])
         rates = np.array([e.fs_hz for _, e in self._schedule])
         self.n_taken += n
         return rates[np.searchsorted(starts, idx, side='right') - 1]
+
+    def take_one(self) -> float:
+        """Rate [Hz] of the next sample added and not yet taken (:meth:`take` of one)."""
+        if self.estimate is None:
+            raise RuntimeError('RateTracker.take before the rate is known')
+        if self.n_added <= self.n_taken:
+            raise RuntimeError('RateTracker.take(1): no sample added and not taken')
+        i = self.n_taken
+        self.n_taken += 1
+        last_start, last = self._schedule[-1]
+        if last_start <= i:
+            return last.fs_hz
+        return self.rate_at(i)
 
     def rate_at(self, i: int) -> float:
         """Rate [Hz] in use at sample ``i`` of the stream (requires :attr:`ready`)."""

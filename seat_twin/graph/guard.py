@@ -49,6 +49,8 @@ from seat_twin.bags.rate import FIRST_ESTIMATE_SAMPLES, REFINE_AT, RateTracker
 from seat_twin.errors import ParameterError
 
 NAN_POLICIES = ('hold', 'skip')
+#: pushes of at most this many samples go sample by sample (:meth:`InputGuard._push_small`)
+SMALL_PUSH = 16
 
 
 @dataclass
@@ -264,8 +266,108 @@ class InputGuard:
             raise ValueError(f'InputGuard.push: {t.size} stamps for {v.size} values')
         if seq is not None:
             self._count_seq(np.asarray(seq, dtype=np.float64).reshape(-1), t.size)
+        elif t.size <= SMALL_PUSH and self._steady():
+            return self._push_small(t, v)
         self._accept(t, v)
         return self._release(final=False)
+
+    # ------------------------------------------------------------------ few samples
+    def _steady(self) -> bool:
+        """Tell whether samples can go through :meth:`_push_one`.
+
+        They can once the rate is known, nothing waits for it and no restart is pending.
+        """
+        return not self._queue and not self._restart_next and self.rate.ready
+
+    def _push_small(self, t: np.ndarray, v: np.ndarray) -> list[Segment]:
+        """:meth:`push` of a few samples in steady state, sample by sample in plain Python.
+
+        The same policy as :meth:`_accept` + :meth:`_release` (and the same counters, rates
+        and outputs: the per-message cost of the vectorised form, ~70 us, dominates the live
+        per-sample path, where a message carries one sample). A restart hands the samples
+        from there on to the vectorised form.
+        """
+        ts, vs, hs, fs = [], [], [], []
+        restart = self._pending_restart
+        tl, vl = t.tolist(), v.tolist()
+        rest = None
+        for i, (ti, vi) in enumerate(zip(tl, vl, strict=True)):
+            got = self._push_one(ti, vi)
+            if got is None:             # the source restarted: the general form
+                rest = i
+                break
+            if got:
+                ts.append(ti)
+                vs.append(got[0])
+                hs.append(got[1])
+                fs.append(got[2])
+        out: list[Segment] = []
+        if ts:
+            self._pending_restart = False
+            a = 0
+            for b in range(1, len(fs) + 1):    # one segment per rate (a refinement)
+                if b == len(fs) or fs[b] != fs[a]:
+                    out.append(Segment(np.array(ts[a:b], dtype=np.int64),
+                                       np.array(vs[a:b], dtype=np.float64),
+                                       np.array(hs[a:b], dtype=bool), restart and a == 0,
+                                       float(fs[a])))
+                    a = b
+            self.fs_hz = out[-1].fs_hz
+            self.counters.samples_out += len(ts)
+        if rest is not None:
+            self._accept(t[rest:], v[rest:])
+            out += self._release(final=False)
+        return out
+
+    def _push_one(self, t: int, v: float):
+        """One sample in steady state (see :meth:`_steady`).
+
+        Returns
+        -------
+        tuple or None
+            ``(value, held, fs_hz)`` of a sample passed on; ``()`` for a sample dropped
+            (backwards, or skipped non-finite); None, with nothing changed, if the sample is a
+            restart of the source (the caller hands it to the vectorised form).
+        """
+        last = self._last_t
+        if last is not None and float(last - t) > self.restart_s * 1e9:
+            return None
+        c = self.counters
+        c.samples_in += 1
+        finite = math.isfinite(v)
+        if not finite:
+            c.nonfinite += 1
+        if last is not None and t <= last:
+            c.backwards += 1
+            return ()
+        self._last_t = t
+        if finite:
+            self._last_finite = v
+            passed = True
+        elif self.nan_policy == 'hold':
+            v = self._last_finite
+            c.held += 1
+            passed = True
+        else:
+            c.skipped += 1
+            passed = False
+        rate = self.rate
+        rate.add_one(t)
+        fs = rate.take_one()
+        if last is not None:
+            period = 1e9 / fs
+            step = float(t - last)
+            if step > self.gap_factor * period:
+                c.gaps += 1
+                c.gap_s += (step - period) * 1e-9
+                c.max_gap_s = max(c.max_gap_s, step * 1e-9)
+                miss = max(round(step / period) - 1, 0)
+                c.missing += miss
+                if self.loss_from_stamps and self._last_seq is None:
+                    c.lost += miss
+        if not passed:
+            return ()
+        return v, not finite, fs
 
     def flush(self) -> list[Segment]:
         """End of the stream: estimate the rate on what there is and return what waited.
