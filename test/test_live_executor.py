@@ -201,3 +201,46 @@ def test_sample_encoder_messages_decode_as_ros_messages(frame_id):
     fast = enc.encode(long_t, long_x)
     enc.numpy_from = 10**9          # force the struct path for the same burst
     assert fast == enc.encode(long_t, long_x)
+    for k in range(3):              # one message at a time, as the twin publishes one sample
+        sec, nsec = divmod(int(t[k]), 10**9)
+        assert SampleEncoder(ACCEL_STAMPED, frame_id).one(sec, nsec, x[k]) == \
+            encode_vectors(ACCEL_STAMPED, t[k:k + 1], x[k:k + 1], frame_id=frame_id)[0].tobytes()
+        assert SampleEncoder(VECTOR3_STAMPED, frame_id, width=2).one(sec, nsec, x[k], y[k]) == \
+            encode_vectors(VECTOR3_STAMPED, t[k:k + 1], x[k:k + 1], y[k:k + 1],
+                           frame_id=frame_id)[0].tobytes()
+
+
+@pytest.mark.parametrize('frame_id', ['seat', '', 'abcdefgh'])
+def test_sample_decoder_reads_what_rclpy_serialises(frame_id):
+    """Stamps and values of rclpy-serialised AccelStamped messages (an independent encoder).
+
+    One at a time and in bursts; a message of another layout sends the burst to the codec,
+    which counts what it cannot decode.
+    """
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.serialization import serialize_message
+
+    from seat_twin.bags.cdr import ACCEL_STAMPED
+    from seat_twin.nodes._common import SampleDecoder
+
+    rng = np.random.default_rng(2)
+    stamps = [(int(s), int(n)) for s, n in zip(rng.integers(-2**31, 2**31 - 1, 40),
+                                                 rng.integers(0, 10**9, 40), strict=True)]
+    vals = rng.normal(size=40) * 1e3
+    raws = []
+    for (s, n), v in zip(stamps, vals, strict=True):
+        m = AccelStamped()
+        m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id = s, n, frame_id
+        m.accel.linear.x = float(v)
+        m.accel.linear.y = -1.0
+        raws.append(serialize_message(m))
+    want_t = np.array([s * 10**9 + n for s, n in stamps], np.int64)
+    dec = SampleDecoder(ACCEL_STAMPED, 0)
+    for a, b in ((0, 1), (1, 2), (2, 5), (5, 40)):      # struct path, then the numpy path
+        t, v, bad = dec.decode(raws[a:b])
+        np.testing.assert_array_equal(t, want_t[a:b])
+        np.testing.assert_array_equal(v, vals[a:b])
+        assert bad == 0
+    t, v, bad = dec.decode([raws[0], b'\x00\x01\x00\x00' + b'\x00' * 5, raws[1]])
+    np.testing.assert_array_equal(t, want_t[:2])
+    assert bad == 1

@@ -128,6 +128,13 @@ class SampleEncoder:
         self._stamp = struct.Struct('<iI').pack_into
         self._vec = struct.Struct('<' + 'd' * width).pack_into
 
+    def one(self, sec: int, nanosec: int, *values: float) -> bytes:
+        """Return the message of one sample (stamp as ``sec``, ``nanosec``; ``width`` values)."""
+        b = bytearray(self.template)
+        self._stamp(b, 4, sec, nanosec)
+        self._vec(b, self.off, *values)
+        return bytes(b)
+
     def encode(self, t_ns, *columns) -> list[bytes]:
         """Return one message per stamp (``columns``: ``width`` arrays of values)."""
         n = len(t_ns)
@@ -147,6 +154,69 @@ class SampleEncoder:
             self._vec(b, self.off, *[c[k] for c in cols])
             out.append(bytes(b))
         return out
+
+
+class SampleDecoder:
+    """Stamps and one double of a few CDR messages of one fixed-layout topic (per-sample input).
+
+    :func:`seat_twin.bags.cdr.decode_stream` decodes a burst in one numpy pass; for the one
+    message an EventsExecutor callback usually carries its fixed cost (~25 us) dominates. The
+    layout of the first well-formed message (length, encapsulation, frame_id length) is
+    learnt with :func:`seat_twin.bags.cdr.decode`; messages of that exact layout are then read
+    with ``struct``, giving the same stamps and values. Bursts longer than ``numpy_from``, and
+    any burst with a message of another layout, go through ``decode_stream`` itself (which
+    also counts the undecodable ones).
+
+    Parameters
+    ----------
+    msgtype : str
+        One of :data:`seat_twin.bags.cdr.SUPPORTED_TYPES`.
+    index : int
+        Position of the double wanted (0 = ``accel.linear.x`` of AccelStamped).
+    """
+
+    numpy_from = 16
+
+    def __init__(self, msgtype: str, index: int = 0) -> None:
+        import struct
+
+        self.msgtype, self.index = msgtype, index
+        self._layout: tuple[int, bytes] | None = None   # (length, frame_id length bytes)
+        self._off = 0
+        self._stamp = struct.Struct('<iI').unpack_from
+        self._value = struct.Struct('<d').unpack_from
+
+    def _learn(self, raw: bytes) -> None:
+        from seat_twin.bags.cdr import cdr_doubles_offset, decode
+
+        if decode([raw], self.msgtype, [self.index]) is None:
+            return
+        strlen = int.from_bytes(raw[12:16], 'little')
+        self._off = cdr_doubles_offset(max(strlen, 1) - 1) + 8 * self.index
+        self._layout = (len(raw), bytes(raw[12:16]))
+
+    def decode(self, raws) -> tuple:
+        """Return ``(stamps_ns, values, n_bad)`` as :func:`~seat_twin.bags.cdr.decode_stream`."""
+        import numpy as np
+
+        from seat_twin.bags.cdr import decode_stream
+
+        if raws and len(raws) < self.numpy_from:
+            if self._layout is None:
+                self._learn(raws[0])
+            lay = self._layout
+            if lay is not None:
+                length, strlen = lay
+                t, v = [], []
+                for r in raws:
+                    if len(r) != length or r[0] != 0 or r[1] != 1 or r[12:16] != strlen:
+                        break
+                    sec, nsec = self._stamp(r, 4)
+                    t.append(sec * 1_000_000_000 + nsec)
+                    v.append(self._value(r, self._off)[0])
+                else:
+                    return np.array(t, dtype=np.int64), np.array(v, dtype=np.float64), 0
+        return decode_stream(raws, self.msgtype, self.index)
 
 
 class MessageCounter:
@@ -633,6 +703,9 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
 
 def block_message(block):
     """``std_msgs/Float64MultiArray`` of a :class:`seat_twin.graph.blocks.Block`."""
+    import array
+
+    import numpy as np
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
     from seat_twin.graph.blocks import layout
@@ -640,7 +713,9 @@ def block_message(block):
     dims, data = layout(block)
     msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label=lab, size=n, stride=st) for lab, n, st in dims]
-    msg.data = data.tolist()
+    # an array.array('d') is taken by the generated setter as is (a list is checked element
+    # by element: ~0.1 us a value, 15 us for a 50-sample twin/block)
+    msg.data = array.array('d', np.ascontiguousarray(data, dtype=np.float64).tobytes())
     return msg
 
 

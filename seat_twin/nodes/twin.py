@@ -74,18 +74,13 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from seat_twin.bags.cdr import (
-    ACCEL_STAMPED,
-    VECTOR3_STAMPED,
-    WRENCH_STAMPED,
-    decode_stream,
-)
+from seat_twin.bags.cdr import ACCEL_STAMPED, VECTOR3_STAMPED, WRENCH_STAMPED
 from seat_twin.errors import ParameterError, SignalError
 from seat_twin.graph.blocks import Block, unpack
-from seat_twin.graph.chain import check_record_length, first_diverged
+from seat_twin.graph.chain import DIVERGENCE_LIMIT, check_record_length, first_diverged
 from seat_twin.graph.guard import NAN_POLICIES, InputGuard
 from seat_twin.model.params import PARAMETERS, TwinParams
-from seat_twin.model.stepper import check_integrable
+from seat_twin.model.stepper import TwinStepper, check_integrable
 from seat_twin.nodes import _common as C
 
 #: channels of ``twin/block`` (after the two stamp channels), SI units
@@ -215,6 +210,7 @@ class TwinNode(Node):
                                                 C.TWIN_BLOCK_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)
         self._topics: dict[str, str] = {}
+        self._decoder = C.SampleDecoder(ACCEL_STAMPED, 0)
         if self.input_mode in ('auto', 'sample'):
             self._sample_sub = self.create_subscription(
                 AccelStamped, 'excitation', self._on_sample_raw, C.DATA_QOS, raw=True)
@@ -309,7 +305,7 @@ class TwinNode(Node):
         if not self._choose('sample'):
             self.ignored_msgs += len(raws) - 1
             return
-        t, x, n_bad = decode_stream(raws, ACCEL_STAMPED, 0)    # stamp, accel.linear.x
+        t, x, n_bad = self._decoder.decode(raws)    # stamp, accel.linear.x
         if n_bad:
             self.bad_blocks += n_bad
             self.get_logger().error(f'excitation: {n_bad} message(s) not decodable as '
@@ -365,8 +361,6 @@ class TwinNode(Node):
 
     def _step(self, segments) -> None:
         """Integrate clean segments (restart, rate changes, diverged states)."""
-        from seat_twin.model.stepper import TwinStepper
-
         for seg in segments:
             try:
                 if self.stepper is None:
@@ -399,7 +393,7 @@ class TwinNode(Node):
         start = 0
         while start < len(seg):
             out = self.stepper.step(seg.values[start:])
-            bad = first_diverged(out)
+            bad = _first_diverged(out)
             n_ok = len(out) if bad < 0 else bad
             if n_ok:
                 part = seg if (start == 0 and bad < 0) else _slice(seg, start, start + n_ok)
@@ -440,6 +434,23 @@ class TwinNode(Node):
                 'seat_pan_force': C.SampleEncoder(WRENCH_STAMPED, fid),
                 'backrest_force': C.SampleEncoder(WRENCH_STAMPED, fid)}
         e = self._encoders
+        if t_ns.size < C.SampleEncoder.numpy_from:   # the usual one or two samples
+            p = self._pubs
+            cols = [out.seat_frame_accel.tolist(), out.lower_body_accel.tolist(),
+                    out.upper_body_accel.tolist(), out.travel.tolist(),
+                    out.travel_velocity.tolist(), out.seat_pan_force.tolist(),
+                    out.backrest_force.tolist()]
+            for k, tk in enumerate(t_ns.tolist()):  # all six topics of a sample together
+                sec, nsec = divmod(tk, 1_000_000_000)
+                p['seat_frame_accel'].publish(e['seat_frame_accel'].one(sec, nsec, cols[0][k]))
+                p['lower_body_accel'].publish(e['lower_body_accel'].one(sec, nsec, cols[1][k]))
+                p['upper_body_accel'].publish(e['upper_body_accel'].one(sec, nsec, cols[2][k]))
+                p['suspension_travel'].publish(
+                    e['suspension_travel'].one(sec, nsec, cols[3][k], cols[4][k]))
+                p['seat_pan_force'].publish(e['seat_pan_force'].one(sec, nsec, cols[5][k]))
+                p['backrest_force'].publish(e['backrest_force'].one(sec, nsec, cols[6][k]))
+            self.count.msgs_out += 6 * t_ns.size
+            return
         rows = [  # the messages of each topic, then published sample by sample
             (self._pubs['seat_frame_accel'],
              e['seat_frame_accel'].encode(t_ns, out.seat_frame_accel)),
@@ -609,6 +620,23 @@ class TwinNode(Node):
         """Send what is pending and a last diagnostics message (on shutdown)."""
         self._flush_block()
         self._publish_diagnostics()
+
+
+def _first_diverged(out) -> int:
+    """:func:`seat_twin.graph.chain.first_diverged` in one numpy pass.
+
+    The stepper's outputs are rows of one (11, N) block (``StepOutput``: views into one
+    block); when they are, the block is checked at once (the per-sample path calls this 1000
+    times a second), else the function of the chain does it field by field.
+    """
+    base = out.seat_frame_accel.base
+    if (base is not None and base.ndim == 2 and base.shape[0] == 11
+            and out.backrest_force.base is base and base.shape[1] == len(out)):
+        bad = ~(np.abs(base) <= DIVERGENCE_LIMIT)      # NaN compares False: bad too
+        if not bad.any():
+            return -1
+        return int(np.argmax(bad.any(axis=0)))
+    return first_diverged(out)
 
 
 def _slice(seg, a: int, b: int):
