@@ -38,7 +38,8 @@ What is measured (this script is the outside consumer)
     - **CPU** per process (utime + stime from ``/proc/<pid>/stat`` over the data phase, % of one
       core) and messages per second per node (their diagnostics).
 
-This process runs at nice 5 and decodes each burst in one call, so that measuring disturbs the
+This process runs at nice 5 (the nodes it starts at the niceness it was started with) and
+decodes each burst in one call, so that measuring disturbs the
 graph as little as it can; its own lag does not enter the figures (DDS times).
 
 ``--soak S``: the ``per_sample`` graph on the default executor for S seconds; samples lost and
@@ -66,6 +67,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / 'test'))
 FS = 1000.0
 EXECUTORS = ('events', 'single')
+#: niceness added to the measuring process only (its nodes are started back at the original)
+MEASURER_NICE = 5
 TARGETS = {'per_sample_p99_ms': 5.0, 'block_p99_extra_ms': 5.0, 'seat_age_p99_ms': 150.0,
            'cpu_percent_per_node': 30.0}
 
@@ -74,6 +77,35 @@ def proc_stats(pid: int) -> dict[str, float]:
     """CPU seconds and RSS bytes of a process (``seat_twin.nodes._common.process_stats``)."""
     from seat_twin.nodes._common import process_stats
     return process_stats(pid)
+
+
+def thread_cpu(pid: int) -> dict[str, float]:
+    """CPU seconds per thread name of a process (``/proc/<pid>/task/*/stat``, names summed)."""
+    out: dict[str, float] = {}
+    tick = os.sysconf('SC_CLK_TCK')
+    try:
+        tasks = os.listdir(f'/proc/{pid}/task')
+    except OSError:
+        return out
+    for tid in tasks:
+        try:
+            with open(f'/proc/{pid}/task/{tid}/stat') as f:
+                head, rest = f.read().rsplit(')', 1)
+            name = head.split('(', 1)[1]
+            f_ = rest.split()
+            out[name] = out.get(name, 0.0) + (int(f_[11]) + int(f_[12])) / tick
+        except (OSError, ValueError, IndexError):
+            continue
+    return out
+
+
+def _nice(pid: int) -> int | None:
+    """Niceness of a process (``/proc/<pid>/stat`` field 19), None where unreadable."""
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            return int(f.read().rsplit(')', 1)[1].split()[16])
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def configs(duration: float, daq_bag: Path | None) -> dict:
@@ -332,6 +364,11 @@ def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Pat
 
     def spawn(node, cmd):
         log = open(logdir / f'{tag}_{node}.log', 'wb')
+        # the graph runs at the niceness the benchmark was started with: only this measuring
+        # process yields (a child inherits nice 5 otherwise; lowering it needs CAP_SYS_NICE,
+        # else `nice` warns in the log and the node runs at 5: reported as node_nice)
+        if MEASURER_NICE:
+            cmd = ['nice', '-n', str(-MEASURER_NICE), *cmd]
         procs[node] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
                                        start_new_session=True, env=env)
         log.close()
@@ -360,6 +397,8 @@ def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Pat
             rx.spin(0.01)
         t0, t0_ns = time.monotonic(), time.time_ns()
         s0 = {n: proc_stats(p.pid) for n, p in procs.items()}
+        nice = {n: _nice(p.pid) for n, p in procs.items()}
+        th0 = {n: thread_cpu(p.pid) for n, p in procs.items() if n in ('twin', 'excitation')}
         rss_trace = {n: [] for n in procs}
         next_rss = t0
         while time.monotonic() < end:
@@ -377,6 +416,7 @@ def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Pat
                                              round(st['rss_bytes'] / 2**20, 2)))
         t1, t1_ns = time.monotonic(), time.time_ns()
         s1 = {n: proc_stats(p.pid) for n, p in procs.items() if p.poll() is None}
+        th1 = {n: thread_cpu(procs[n].pid) for n in th0 if procs[n].poll() is None}
         rates = {'twin_in': rx.count('twin: input', 'msgs_in_per_s'),   # at the end of the data
                  'twin_out': rx.count('twin: input', 'msgs_out_per_s'),
                  'seat_in': rx.count('seat: twin', 'node.msgs_in_per_s')}
@@ -404,6 +444,14 @@ def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Pat
             'seat_update_age': age,
             'bench_receiver_lag_ms': _stats(np.asarray(rx.diag_lag_ns) * 1e-6),
             'cpu_percent_of_one_core': cpu,
+            'node_nice': nice,
+            # where a node's CPU goes, per OS thread name: the Python threads (executor, the
+            # excitation's publishing thread) are all named after the interpreter, the others
+            # are the middleware's
+            'cpu_percent_by_thread': {
+                n: {k: round(100.0 * (v - th0[n].get(k, 0.0)) / wall, 1)
+                    for k, v in sorted(th1[n].items()) if v - th0[n].get(k, 0.0) > 0}
+                for n in th1},
             'msgs_per_s': rates,
             'node_executors': {s.split(': ', 1)[1]: v.get('executor')
                                for s, v in rx.status.items() if s.startswith('node: ')},
@@ -479,7 +527,7 @@ def main(argv=None) -> int:
                     help='soak mode: per_sample on the default executor for S seconds')
     ap.add_argument('--out', default=None)
     args = ap.parse_args(argv)
-    os.nice(5)   # the measuring process yields to the graph it measures (2 shared cores)
+    os.nice(MEASURER_NICE)   # the measuring process yields to the graph (2 shared cores)
     if 'ROS_DOMAIN_ID' not in os.environ:
         from ros_domain import claim_domain_id
         os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id(range(150, 230)))

@@ -391,9 +391,15 @@ class Playback:
         i0 = self.next_i
         n_total = self.source.n_total
         hi = i0 + max_n if n_total is None else min(i0 + max_n, n_total)
-        # binary search: first index in [i0, hi) whose playback time exceeds ``play``
+        # first index in [i0, hi) whose playback time exceeds ``play``: galloping from i0 (a
+        # real-time tick finds one or two due samples in 2-3 evaluations), then binary search
         lo, top = i0, hi
         t_of = self.source.t_rel_ns
+        step = 1
+        while lo + step <= top and t_of(np.array([lo + step - 1]))[0] <= play:
+            lo += step
+            step *= 2
+        top = min(top, lo + step - 1)
         while lo < top:
             mid = (lo + top) // 2
             if t_of(np.array([mid]))[0] <= play:

@@ -195,6 +195,7 @@ class ExcitationNode(Node):
         self._lateness_n = 0
         self.done = False
         self._block_buf: list[tuple[np.ndarray, np.ndarray, np.ndarray | None]] = []
+        self._encoder = None          # per-sample messages of a tick (nodes._common)
         self._last_clock_ns = 0
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
@@ -499,7 +500,19 @@ class ExcitationNode(Node):
         """Publish samples (virtual indices ``idx``: the ``seq`` block channel)."""
         from seat_twin.bags.cdr import ACCEL_STAMPED, encode_vectors
 
-        if self.pub is not None:
+        if self.pub is not None and stamps.size < C.SampleEncoder.numpy_from:
+            # a real-time tick: one or two samples, one template copy each (same bytes)
+            if self._encoder is None:
+                self._encoder = C.SampleEncoder(ACCEL_STAMPED, self.frame_id,
+                                                width=1 if z is None else 3)
+            one = self._encoder.one
+            xs = np.asarray(x, dtype=np.float64).tolist()
+            zs = None if z is None else np.asarray(z, dtype=np.float64).tolist()
+            for k, tk in enumerate(stamps.tolist()):
+                sec, nsec = divmod(tk, 1_000_000_000)
+                self.pub.publish(one(sec, nsec, xs[k]) if zs is None else
+                                 one(sec, nsec, xs[k], 0.0, zs[k]))
+        elif self.pub is not None:
             buf = encode_vectors(ACCEL_STAMPED, stamps, x, None, z, frame_id=self.frame_id)
             raw = buf.tobytes()
             L = buf.shape[1]
@@ -539,6 +552,10 @@ class ExcitationNode(Node):
     def _keep_lateness(self, late_ns: np.ndarray) -> None:
         """Keep the publish lateness of the last :data:`LATENESS_KEPT` samples (a ring)."""
         late = np.asarray(late_ns, dtype=np.int64)[-LATENESS_KEPT:]
+        if late.size == 1:                 # a real-time tick: one sample
+            self._lateness[self._lateness_n % LATENESS_KEPT] = late[0]
+            self._lateness_n += 1
+            return
         pos = np.arange(self._lateness_n, self._lateness_n + late.size) % LATENESS_KEPT
         self._lateness[pos] = late
         self._lateness_n += int(late.size)
