@@ -612,6 +612,30 @@ def _wait_acked(node, budget_s: float) -> None:
             pass
 
 
+def freeze_startup_objects() -> int:
+    """Collect once, then exclude every object alive now from the cyclic garbage collector.
+
+    Returns
+    -------
+    int
+        Objects frozen.
+
+    Notes
+    -----
+    A node process holds ~150 000 objects after start-up (rclpy, numpy, scipy, numba, the
+    message types); a full (generation 2) collection walks them all: 50-100 ms during which
+    the callbacks stand still, a latency spike of every sample queued meanwhile (at 1 kHz,
+    50-100 samples over the 5 ms target). Those objects live as long as the process, so
+    ``gc.freeze()`` moves them to a permanent generation that collections skip; what the
+    node allocates later is collected as before.
+    """
+    import gc
+
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
+
+
 def run_node(factory: Callable[[], Any], args=None) -> int:
     """Jazzy node ``main()``: init, spin on the chosen executor, stop on Ctrl-C / SIGTERM.
 
@@ -641,6 +665,8 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
       every 0.1 s to notice them.
     - :func:`die_with_parent` is armed first: a node started by the launcher ends when the
       launcher dies.
+    - Once the node is built (before ``start()``), :func:`freeze_startup_objects` takes the
+      start-up objects out of the garbage collector's full collections (no 50-100 ms pauses).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -668,6 +694,7 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
         executor.add_node(node)
         _Heartbeat(node, kind)
         node.get_logger().info(f'spinning on the {kind} executor (pid {os.getpid()})')
+        freeze_startup_objects()      # before start(): no pause once a node publishes
         if hasattr(node, 'start'):
             node.start()
         done = getattr(node, 'exit_requested', None)
