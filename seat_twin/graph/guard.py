@@ -287,9 +287,19 @@ class InputGuard:
         per-sample path, where a message carries one sample). A restart hands the samples
         from there on to the vectorised form.
         """
-        ts, vs, hs, fs = [], [], [], []
         restart = self._pending_restart
         tl, vl = t.tolist(), v.tolist()
+        if len(tl) == 1:                 # one message, one sample
+            got = self._push_one(tl[0], vl[0])
+            if got:
+                self._pending_restart = False
+                self.fs_hz = got[2]
+                self.counters.samples_out += 1
+                return [Segment(t.copy(), np.array([got[0]]), np.array([got[1]]), restart,
+                                got[2])]
+            if got is not None:
+                return []
+        ts, vs, hs, fs = [], [], [], []
         rest = None
         for i, (ti, vi) in enumerate(zip(tl, vl, strict=True)):
             got = self._push_one(ti, vi)

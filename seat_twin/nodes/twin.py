@@ -433,22 +433,26 @@ class TwinNode(Node):
                 'suspension_travel': C.SampleEncoder(VECTOR3_STAMPED, fid, width=2),
                 'seat_pan_force': C.SampleEncoder(WRENCH_STAMPED, fid),
                 'backrest_force': C.SampleEncoder(WRENCH_STAMPED, fid)}
+            # the small-burst path: each topic's raw publish (the handle's publish_raw is what
+            # Publisher.publish(bytes) calls) and its one-message encoder, in topic order
+            self._fast_rows = [(self._pubs[k].handle.publish_raw, self._encoders[k].one)
+                               for k in self._encoders]
         e = self._encoders
         if t_ns.size < C.SampleEncoder.numpy_from:   # the usual one or two samples
-            p = self._pubs
-            cols = [out.seat_frame_accel.tolist(), out.lower_body_accel.tolist(),
-                    out.upper_body_accel.tolist(), out.travel.tolist(),
-                    out.travel_velocity.tolist(), out.seat_pan_force.tolist(),
-                    out.backrest_force.tolist()]
+            (p_sf, e_sf), (p_lb, e_lb), (p_ub, e_ub), (p_tr, e_tr), (p_pf, e_pf), \
+                (p_bf, e_bf) = self._fast_rows
+            sf, lb, ub = (out.seat_frame_accel.tolist(), out.lower_body_accel.tolist(),
+                          out.upper_body_accel.tolist())
+            tr, tv = out.travel.tolist(), out.travel_velocity.tolist()
+            pf, bf = out.seat_pan_force.tolist(), out.backrest_force.tolist()
             for k, tk in enumerate(t_ns.tolist()):  # all six topics of a sample together
                 sec, nsec = divmod(tk, 1_000_000_000)
-                p['seat_frame_accel'].publish(e['seat_frame_accel'].one(sec, nsec, cols[0][k]))
-                p['lower_body_accel'].publish(e['lower_body_accel'].one(sec, nsec, cols[1][k]))
-                p['upper_body_accel'].publish(e['upper_body_accel'].one(sec, nsec, cols[2][k]))
-                p['suspension_travel'].publish(
-                    e['suspension_travel'].one(sec, nsec, cols[3][k], cols[4][k]))
-                p['seat_pan_force'].publish(e['seat_pan_force'].one(sec, nsec, cols[5][k]))
-                p['backrest_force'].publish(e['backrest_force'].one(sec, nsec, cols[6][k]))
+                p_sf(e_sf(sec, nsec, sf[k]))
+                p_lb(e_lb(sec, nsec, lb[k]))
+                p_ub(e_ub(sec, nsec, ub[k]))
+                p_tr(e_tr(sec, nsec, tr[k], tv[k]))
+                p_pf(e_pf(sec, nsec, pf[k]))
+                p_bf(e_bf(sec, nsec, bf[k]))
             self.count.msgs_out += 6 * t_ns.size
             return
         rows = [  # the messages of each topic, then published sample by sample
@@ -632,10 +636,10 @@ def _first_diverged(out) -> int:
     base = out.seat_frame_accel.base
     if (base is not None and base.ndim == 2 and base.shape[0] == 11
             and out.backrest_force.base is base and base.shape[1] == len(out)):
-        bad = ~(np.abs(base) <= DIVERGENCE_LIMIT)      # NaN compares False: bad too
-        if not bad.any():
+        mag = np.abs(base)
+        if mag.max() <= DIVERGENCE_LIMIT:              # a NaN makes the max NaN: not <=
             return -1
-        return int(np.argmax(bad.any(axis=0)))
+        return int(np.argmax((~(mag <= DIVERGENCE_LIMIT)).any(axis=0)))
     return first_diverged(out)
 
 
