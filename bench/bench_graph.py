@@ -343,15 +343,19 @@ def seat_age(rx: Receiver, t0_ns: int, t1_ns: int) -> dict:
 
 
 def _rss_summary(trace: list) -> dict:
-    """RSS [MiB] at the start of the data, after the 60 s warm-up and at the end.
+    """RSS [MiB] at the start of the data, after the warm-up (60 s, 90 s) and at the end.
 
     The first tens of seconds fill bounded buffers (the writers' keep-last histories: 500
-    blocks of ``twin/block`` are 3.6 MB at 1 kHz), so growth is reported from both points.
+    blocks of ``twin/block`` are 3.6 MB at 1 kHz, the six per-sample writers 2000 messages
+    each), and the twin's rate estimate is refitted on the first 65 536 stamps at 65.5 s (then
+    fixed, its stamps dropped), so growth is reported from the start and from both points.
     """
     warm = next((v for t, v in trace if t >= 60.0), trace[-1][1])
-    return {'start': trace[0][1], 'after_60_s': warm, 'end': trace[-1][1],
-            'growth': round(trace[-1][1] - trace[0][1], 2),
-            'growth_after_60_s': round(trace[-1][1] - warm, 2), 'trace': trace}
+    warm90 = next((v for t, v in trace if t >= 90.0), trace[-1][1])
+    return {'start': trace[0][1], 'after_60_s': warm, 'after_90_s': warm90,
+            'end': trace[-1][1], 'growth': round(trace[-1][1] - trace[0][1], 2),
+            'growth_after_60_s': round(trace[-1][1] - warm, 2),
+            'growth_after_90_s': round(trace[-1][1] - warm90, 2), 'trace': trace}
 
 
 def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Path,
