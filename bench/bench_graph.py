@@ -310,6 +310,13 @@ def latency(rx: Receiver, cfg: dict) -> dict:
     lat = (recv[ok] - pubs[k[ok]]) * 1e-6
     res = {'from_publication_ms': _stats(lat), 'matched': int(ok.sum()),
            'over_5_ms': int(np.count_nonzero(lat > 5.0))}
+    # the twin integrates the first FIRST_ESTIMATE_SAMPLES samples once their rate is
+    # estimated from them (seat_twin.bags.rate: the input policy, not the transport): they
+    # wait up to 64 ms by design; the same statistics without them, as a diagnostic
+    from seat_twin.bags.rate import FIRST_ESTIMATE_SAMPLES
+    res['from_publication_ms_after_first_estimate'] = _stats(
+        (recv[ok & (k >= FIRST_ESTIMATE_SAMPLES)]
+         - pubs[k[ok & (k >= FIRST_ESTIMATE_SAMPLES)]]) * 1e-6)
     if lat.size:   # where the tail comes from: the seconds of the run with a sample over 5 ms
         sec = ((outs[ok] - outs[ok].min()) // 1_000_000_000).astype(np.int64)
         worst = {}
