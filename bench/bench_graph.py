@@ -38,10 +38,10 @@ What is measured (this script is the outside consumer)
     - **CPU** per process (utime + stime from ``/proc/<pid>/stat`` over the data phase, % of one
       core) and messages per second per node (their diagnostics).
 
-This process runs at nice 5 (the nodes it starts at the niceness it was started with), spins
-on the EventsExecutor and decodes each burst in one call, so that measuring disturbs the graph
-as little as it can; its own lag does not enter the figures (DDS times). The CPU of every Python
-thread of the twin and excitation processes is in ``cpu_percent_by_thread``.
+This process runs at nice 5 (the nodes it starts at the niceness it was started with) and
+decodes each burst in one call, so that measuring disturbs the graph as little as it can; its
+own lag does not enter the figures (DDS times). The CPU of every Python thread of the twin and
+excitation processes is in ``cpu_percent_by_thread``.
 
 ``--soak S``: the ``per_sample`` graph on the default executor for S seconds; samples lost and
 the resident memory (VmRSS) of every node at the start and the end of the data, sampled every
@@ -187,11 +187,9 @@ class Receiver:
         self.ctx = Context()
         rclpy.init(context=self.ctx)
         self.node = rclpy.create_node(f'bench_graph_{os.getpid()}', context=self.ctx)
-        try:      # the cheaper executor: measuring takes as little CPU from the graph as it can
-            from rclpy.experimental import EventsExecutor
-            self.ex = EventsExecutor(context=self.ctx)
-        except ImportError:
-            self.ex = SingleThreadedExecutor(context=self.ctx)
+        # (the EventsExecutor of rclpy 7.1.6 fails here: "SystemError: null argument to
+        # internal routine" on the callbacks that take the message info)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.in_stamps: list[np.ndarray] = []     # input sample stamps
         self.in_pub: list[np.ndarray] = []        # ... and their publication times
