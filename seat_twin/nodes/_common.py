@@ -613,7 +613,7 @@ def _wait_acked(node, budget_s: float) -> None:
 
 
 def freeze_startup_objects() -> int:
-    """Collect once, then exclude every object alive now from the cyclic garbage collector.
+    """Exclude every object alive now from the cyclic garbage collector's collections.
 
     Returns
     -------
@@ -626,12 +626,13 @@ def freeze_startup_objects() -> int:
     message types); a full (generation 2) collection walks them all: 50-100 ms during which
     the callbacks stand still, a latency spike of every sample queued meanwhile (at 1 kHz,
     50-100 samples over the 5 ms target). Those objects live as long as the process, so
-    ``gc.freeze()`` moves them to a permanent generation that collections skip; what the
-    node allocates later is collected as before.
+    ``gc.freeze()`` moves them to a permanent generation that collections skip (a constant
+    time move, no collection: a collection here would itself stall a publishing thread that
+    already runs, the excitation node's); what the node allocates later is collected as
+    before.
     """
     import gc
 
-    gc.collect()
     gc.freeze()
     return gc.get_freeze_count()
 
@@ -665,7 +666,7 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
       every 0.1 s to notice them.
     - :func:`die_with_parent` is armed first: a node started by the launcher ends when the
       launcher dies.
-    - Once the node is built (before ``start()``), :func:`freeze_startup_objects` takes the
+    - Once the node is built, :func:`freeze_startup_objects` takes the
       start-up objects out of the garbage collector's full collections (no 50-100 ms pauses).
     """
     import rclpy
@@ -694,7 +695,7 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
         executor.add_node(node)
         _Heartbeat(node, kind)
         node.get_logger().info(f'spinning on the {kind} executor (pid {os.getpid()})')
-        freeze_startup_objects()      # before start(): no pause once a node publishes
+        freeze_startup_objects()
         if hasattr(node, 'start'):
             node.start()
         done = getattr(node, 'exit_requested', None)
