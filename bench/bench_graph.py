@@ -38,8 +38,10 @@ What is measured (this script is the outside consumer)
     - **CPU** per process (utime + stime from ``/proc/<pid>/stat`` over the data phase, % of one
       core) and messages per second per node (their diagnostics).
 
-This process runs at nice 5 and decodes each burst in one call, so that measuring disturbs the
-graph as little as it can; its own lag does not enter the figures (DDS times).
+This process runs at nice 5 (the nodes it starts at the niceness it was started with) and
+decodes each burst in one call, so that measuring disturbs the graph as little as it can; its
+own lag does not enter the figures (DDS times). The CPU of every Python thread of the twin and
+excitation processes is in ``cpu_percent_by_thread``.
 
 ``--soak S``: the ``per_sample`` graph on the default executor for S seconds; samples lost and
 the resident memory (VmRSS) of every node at the start and the end of the data, sampled every
@@ -66,6 +68,8 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / 'test'))
 FS = 1000.0
 EXECUTORS = ('events', 'single')
+#: niceness added to the measuring process only (its nodes are started back at the original)
+MEASURER_NICE = 5
 TARGETS = {'per_sample_p99_ms': 5.0, 'block_p99_extra_ms': 5.0, 'seat_age_p99_ms': 150.0,
            'cpu_percent_per_node': 30.0}
 
@@ -74,6 +78,35 @@ def proc_stats(pid: int) -> dict[str, float]:
     """CPU seconds and RSS bytes of a process (``seat_twin.nodes._common.process_stats``)."""
     from seat_twin.nodes._common import process_stats
     return process_stats(pid)
+
+
+def thread_cpu(pid: int) -> dict[str, float]:
+    """CPU seconds per thread name of a process (``/proc/<pid>/task/*/stat``, names summed)."""
+    out: dict[str, float] = {}
+    tick = os.sysconf('SC_CLK_TCK')
+    try:
+        tasks = os.listdir(f'/proc/{pid}/task')
+    except OSError:
+        return out
+    for tid in tasks:
+        try:
+            with open(f'/proc/{pid}/task/{tid}/stat') as f:
+                head, rest = f.read().rsplit(')', 1)
+            name = head.split('(', 1)[1]
+            f_ = rest.split()
+            out[name] = out.get(name, 0.0) + (int(f_[11]) + int(f_[12])) / tick
+        except (OSError, ValueError, IndexError):
+            continue
+    return out
+
+
+def _nice(pid: int) -> int | None:
+    """Niceness of a process (``/proc/<pid>/stat`` field 19), None where unreadable."""
+    try:
+        with open(f'/proc/{pid}/stat') as f:
+            return int(f.read().rsplit(')', 1)[1].split()[16])
+    except (OSError, ValueError, IndexError):
+        return None
 
 
 def configs(duration: float, daq_bag: Path | None) -> dict:
@@ -154,6 +187,8 @@ class Receiver:
         self.ctx = Context()
         rclpy.init(context=self.ctx)
         self.node = rclpy.create_node(f'bench_graph_{os.getpid()}', context=self.ctx)
+        # (the EventsExecutor of rclpy 7.1.6 fails here: "SystemError: null argument to
+        # internal routine" on the callbacks that take the message info)
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.in_stamps: list[np.ndarray] = []     # input sample stamps
@@ -273,6 +308,13 @@ def latency(rx: Receiver, cfg: dict) -> dict:
     lat = (recv[ok] - pubs[k[ok]]) * 1e-6
     res = {'from_publication_ms': _stats(lat), 'matched': int(ok.sum()),
            'over_5_ms': int(np.count_nonzero(lat > 5.0))}
+    # the twin integrates the first FIRST_ESTIMATE_SAMPLES samples once their rate is
+    # estimated from them (seat_twin.bags.rate: the input policy, not the transport): they
+    # wait up to 64 ms by design; the same statistics without them, as a diagnostic
+    from seat_twin.bags.rate import FIRST_ESTIMATE_SAMPLES
+    res['from_publication_ms_after_first_estimate'] = _stats(
+        (recv[ok & (k >= FIRST_ESTIMATE_SAMPLES)]
+         - pubs[k[ok & (k >= FIRST_ESTIMATE_SAMPLES)]]) * 1e-6)
     if lat.size:   # where the tail comes from: the seconds of the run with a sample over 5 ms
         sec = ((outs[ok] - outs[ok].min()) // 1_000_000_000).astype(np.int64)
         worst = {}
@@ -306,15 +348,19 @@ def seat_age(rx: Receiver, t0_ns: int, t1_ns: int) -> dict:
 
 
 def _rss_summary(trace: list) -> dict:
-    """RSS [MiB] at the start of the data, after the 60 s warm-up and at the end.
+    """RSS [MiB] at the start of the data, after the warm-up (60 s, 90 s) and at the end.
 
     The first tens of seconds fill bounded buffers (the writers' keep-last histories: 500
-    blocks of ``twin/block`` are 3.6 MB at 1 kHz), so growth is reported from both points.
+    blocks of ``twin/block`` are 3.6 MB at 1 kHz, the six per-sample writers 2000 messages
+    each), and the twin's rate estimate is refitted on the first 65 536 stamps at 65.5 s (then
+    fixed, its stamps dropped), so growth is reported from the start and from both points.
     """
     warm = next((v for t, v in trace if t >= 60.0), trace[-1][1])
-    return {'start': trace[0][1], 'after_60_s': warm, 'end': trace[-1][1],
-            'growth': round(trace[-1][1] - trace[0][1], 2),
-            'growth_after_60_s': round(trace[-1][1] - warm, 2), 'trace': trace}
+    warm90 = next((v for t, v in trace if t >= 90.0), trace[-1][1])
+    return {'start': trace[0][1], 'after_60_s': warm, 'after_90_s': warm90,
+            'end': trace[-1][1], 'growth': round(trace[-1][1] - trace[0][1], 2),
+            'growth_after_60_s': round(trace[-1][1] - warm, 2),
+            'growth_after_90_s': round(trace[-1][1] - warm90, 2), 'trace': trace}
 
 
 def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Path,
@@ -332,6 +378,11 @@ def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Pat
 
     def spawn(node, cmd):
         log = open(logdir / f'{tag}_{node}.log', 'wb')
+        # the graph runs at the niceness the benchmark was started with: only this measuring
+        # process yields (a child inherits nice 5 otherwise; lowering it needs CAP_SYS_NICE,
+        # else `nice` warns in the log and the node runs at 5: reported as node_nice)
+        if MEASURER_NICE:
+            cmd = ['nice', '-n', str(-MEASURER_NICE), *cmd]
         procs[node] = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT,
                                        start_new_session=True, env=env)
         log.close()
@@ -360,6 +411,8 @@ def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Pat
             rx.spin(0.01)
         t0, t0_ns = time.monotonic(), time.time_ns()
         s0 = {n: proc_stats(p.pid) for n, p in procs.items()}
+        nice = {n: _nice(p.pid) for n, p in procs.items()}
+        th0 = {n: thread_cpu(p.pid) for n, p in procs.items() if n in ('twin', 'excitation')}
         rss_trace = {n: [] for n in procs}
         next_rss = t0
         while time.monotonic() < end:
@@ -377,6 +430,7 @@ def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Pat
                                              round(st['rss_bytes'] / 2**20, 2)))
         t1, t1_ns = time.monotonic(), time.time_ns()
         s1 = {n: proc_stats(p.pid) for n, p in procs.items() if p.poll() is None}
+        th1 = {n: thread_cpu(procs[n].pid) for n in th0 if procs[n].poll() is None}
         rates = {'twin_in': rx.count('twin: input', 'msgs_in_per_s'),   # at the end of the data
                  'twin_out': rx.count('twin: input', 'msgs_out_per_s'),
                  'seat_in': rx.count('seat: twin', 'node.msgs_in_per_s')}
@@ -404,6 +458,14 @@ def run_config(name: str, cfg: dict, executor: str, duration: float, logdir: Pat
             'seat_update_age': age,
             'bench_receiver_lag_ms': _stats(np.asarray(rx.diag_lag_ns) * 1e-6),
             'cpu_percent_of_one_core': cpu,
+            'node_nice': nice,
+            # where a node's CPU goes, per OS thread name: the Python threads (executor, the
+            # excitation's publishing thread) are all named after the interpreter, the others
+            # are the middleware's
+            'cpu_percent_by_thread': {
+                n: {k: round(100.0 * (v - th0[n].get(k, 0.0)) / wall, 1)
+                    for k, v in sorted(th1[n].items()) if v - th0[n].get(k, 0.0) > 0}
+                for n in th1},
             'msgs_per_s': rates,
             'node_executors': {s.split(': ', 1)[1]: v.get('executor')
                                for s, v in rx.status.items() if s.startswith('node: ')},
@@ -479,7 +541,7 @@ def main(argv=None) -> int:
                     help='soak mode: per_sample on the default executor for S seconds')
     ap.add_argument('--out', default=None)
     args = ap.parse_args(argv)
-    os.nice(5)   # the measuring process yields to the graph it measures (2 shared cores)
+    os.nice(MEASURER_NICE)   # the measuring process yields to the graph (2 shared cores)
     if 'ROS_DOMAIN_ID' not in os.environ:
         from ros_domain import claim_domain_id
         os.environ['ROS_DOMAIN_ID'] = str(claim_domain_id(range(150, 230)))

@@ -128,6 +128,13 @@ class SampleEncoder:
         self._stamp = struct.Struct('<iI').pack_into
         self._vec = struct.Struct('<' + 'd' * width).pack_into
 
+    def one(self, sec: int, nanosec: int, *values: float) -> bytes:
+        """Return the message of one sample (stamp as ``sec``, ``nanosec``; ``width`` values)."""
+        b = bytearray(self.template)
+        self._stamp(b, 4, sec, nanosec)
+        self._vec(b, self.off, *values)
+        return bytes(b)
+
     def encode(self, t_ns, *columns) -> list[bytes]:
         """Return one message per stamp (``columns``: ``width`` arrays of values)."""
         n = len(t_ns)
@@ -147,6 +154,69 @@ class SampleEncoder:
             self._vec(b, self.off, *[c[k] for c in cols])
             out.append(bytes(b))
         return out
+
+
+class SampleDecoder:
+    """Stamps and one double of a few CDR messages of one fixed-layout topic (per-sample input).
+
+    :func:`seat_twin.bags.cdr.decode_stream` decodes a burst in one numpy pass; for the one
+    message an EventsExecutor callback usually carries its fixed cost (~25 us) dominates. The
+    layout of the first well-formed message (length, encapsulation, frame_id length) is
+    learnt with :func:`seat_twin.bags.cdr.decode`; messages of that exact layout are then read
+    with ``struct``, giving the same stamps and values. Bursts longer than ``numpy_from``, and
+    any burst with a message of another layout, go through ``decode_stream`` itself (which
+    also counts the undecodable ones).
+
+    Parameters
+    ----------
+    msgtype : str
+        One of :data:`seat_twin.bags.cdr.SUPPORTED_TYPES`.
+    index : int
+        Position of the double wanted (0 = ``accel.linear.x`` of AccelStamped).
+    """
+
+    numpy_from = 16
+
+    def __init__(self, msgtype: str, index: int = 0) -> None:
+        import struct
+
+        self.msgtype, self.index = msgtype, index
+        self._layout: tuple[int, bytes] | None = None   # (length, frame_id length bytes)
+        self._off = 0
+        self._stamp = struct.Struct('<iI').unpack_from
+        self._value = struct.Struct('<d').unpack_from
+
+    def _learn(self, raw: bytes) -> None:
+        from seat_twin.bags.cdr import cdr_doubles_offset, decode
+
+        if decode([raw], self.msgtype, [self.index]) is None:
+            return
+        strlen = int.from_bytes(raw[12:16], 'little')
+        self._off = cdr_doubles_offset(max(strlen, 1) - 1) + 8 * self.index
+        self._layout = (len(raw), bytes(raw[12:16]))
+
+    def decode(self, raws) -> tuple:
+        """Return ``(stamps_ns, values, n_bad)`` as :func:`~seat_twin.bags.cdr.decode_stream`."""
+        import numpy as np
+
+        from seat_twin.bags.cdr import decode_stream
+
+        if raws and len(raws) < self.numpy_from:
+            if self._layout is None:
+                self._learn(raws[0])
+            lay = self._layout
+            if lay is not None:
+                length, strlen = lay
+                t, v = [], []
+                for r in raws:
+                    if len(r) != length or r[0] != 0 or r[1] != 1 or r[12:16] != strlen:
+                        break
+                    sec, nsec = self._stamp(r, 4)
+                    t.append(sec * 1_000_000_000 + nsec)
+                    v.append(self._value(r, self._off)[0])
+                else:
+                    return np.array(t, dtype=np.int64), np.array(v, dtype=np.float64), 0
+        return decode_stream(raws, self.msgtype, self.index)
 
 
 class MessageCounter:
@@ -542,6 +612,31 @@ def _wait_acked(node, budget_s: float) -> None:
             pass
 
 
+def freeze_startup_objects() -> int:
+    """Exclude every object alive now from the cyclic garbage collector's collections.
+
+    Returns
+    -------
+    int
+        Objects frozen.
+
+    Notes
+    -----
+    A node process holds ~150 000 objects after start-up (rclpy, numpy, scipy, numba, the
+    message types); a full (generation 2) collection walks them all: 50-100 ms during which
+    the callbacks stand still, a latency spike of every sample queued meanwhile (at 1 kHz,
+    50-100 samples over the 5 ms target). Those objects live as long as the process, so
+    ``gc.freeze()`` moves them to a permanent generation that collections skip (a constant
+    time move, no collection: a collection here would itself stall a publishing thread that
+    already runs, the excitation node's); what the node allocates later is collected as
+    before.
+    """
+    import gc
+
+    gc.freeze()
+    return gc.get_freeze_count()
+
+
 def run_node(factory: Callable[[], Any], args=None) -> int:
     """Jazzy node ``main()``: init, spin on the chosen executor, stop on Ctrl-C / SIGTERM.
 
@@ -571,6 +666,8 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
       every 0.1 s to notice them.
     - :func:`die_with_parent` is armed first: a node started by the launcher ends when the
       launcher dies.
+    - Once the node is built, :func:`freeze_startup_objects` takes the
+      start-up objects out of the garbage collector's full collections (no 50-100 ms pauses).
     """
     import rclpy
     from rclpy.exceptions import ParameterException
@@ -598,6 +695,7 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
         executor.add_node(node)
         _Heartbeat(node, kind)
         node.get_logger().info(f'spinning on the {kind} executor (pid {os.getpid()})')
+        freeze_startup_objects()
         if hasattr(node, 'start'):
             node.start()
         done = getattr(node, 'exit_requested', None)
@@ -633,6 +731,9 @@ def run_node(factory: Callable[[], Any], args=None) -> int:
 
 def block_message(block):
     """``std_msgs/Float64MultiArray`` of a :class:`seat_twin.graph.blocks.Block`."""
+    import array
+
+    import numpy as np
     from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
     from seat_twin.graph.blocks import layout
@@ -640,7 +741,9 @@ def block_message(block):
     dims, data = layout(block)
     msg = Float64MultiArray()
     msg.layout.dim = [MultiArrayDimension(label=lab, size=n, stride=st) for lab, n, st in dims]
-    msg.data = data.tolist()
+    # an array.array('d') is taken by the generated setter as is (a list is checked element
+    # by element: ~0.1 us a value, 15 us for a 50-sample twin/block)
+    msg.data = array.array('d', np.ascontiguousarray(data, dtype=np.float64).tobytes())
     return msg
 
 

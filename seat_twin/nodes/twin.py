@@ -74,18 +74,13 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from seat_twin.bags.cdr import (
-    ACCEL_STAMPED,
-    VECTOR3_STAMPED,
-    WRENCH_STAMPED,
-    decode_stream,
-)
+from seat_twin.bags.cdr import ACCEL_STAMPED, VECTOR3_STAMPED, WRENCH_STAMPED
 from seat_twin.errors import ParameterError, SignalError
 from seat_twin.graph.blocks import Block, unpack
-from seat_twin.graph.chain import check_record_length, first_diverged
+from seat_twin.graph.chain import DIVERGENCE_LIMIT, check_record_length, first_diverged
 from seat_twin.graph.guard import NAN_POLICIES, InputGuard
 from seat_twin.model.params import PARAMETERS, TwinParams
-from seat_twin.model.stepper import check_integrable
+from seat_twin.model.stepper import TwinStepper, check_integrable
 from seat_twin.nodes import _common as C
 
 #: channels of ``twin/block`` (after the two stamp channels), SI units
@@ -215,6 +210,7 @@ class TwinNode(Node):
                                                 C.TWIN_BLOCK_QOS)
         self.diag_pub = self.create_publisher(DiagnosticArray, 'diagnostics', C.RESULT_QOS)
         self._topics: dict[str, str] = {}
+        self._decoder = C.SampleDecoder(ACCEL_STAMPED, 0)
         if self.input_mode in ('auto', 'sample'):
             self._sample_sub = self.create_subscription(
                 AccelStamped, 'excitation', self._on_sample_raw, C.DATA_QOS, raw=True)
@@ -309,7 +305,7 @@ class TwinNode(Node):
         if not self._choose('sample'):
             self.ignored_msgs += len(raws) - 1
             return
-        t, x, n_bad = decode_stream(raws, ACCEL_STAMPED, 0)    # stamp, accel.linear.x
+        t, x, n_bad = self._decoder.decode(raws)    # stamp, accel.linear.x
         if n_bad:
             self.bad_blocks += n_bad
             self.get_logger().error(f'excitation: {n_bad} message(s) not decodable as '
@@ -365,8 +361,6 @@ class TwinNode(Node):
 
     def _step(self, segments) -> None:
         """Integrate clean segments (restart, rate changes, diverged states)."""
-        from seat_twin.model.stepper import TwinStepper
-
         for seg in segments:
             try:
                 if self.stepper is None:
@@ -399,7 +393,7 @@ class TwinNode(Node):
         start = 0
         while start < len(seg):
             out = self.stepper.step(seg.values[start:])
-            bad = first_diverged(out)
+            bad = _first_diverged(out)
             n_ok = len(out) if bad < 0 else bad
             if n_ok:
                 part = seg if (start == 0 and bad < 0) else _slice(seg, start, start + n_ok)
@@ -439,7 +433,28 @@ class TwinNode(Node):
                 'suspension_travel': C.SampleEncoder(VECTOR3_STAMPED, fid, width=2),
                 'seat_pan_force': C.SampleEncoder(WRENCH_STAMPED, fid),
                 'backrest_force': C.SampleEncoder(WRENCH_STAMPED, fid)}
+            # the small-burst path: each topic's raw publish (the handle's publish_raw is what
+            # Publisher.publish(bytes) calls) and its one-message encoder, in topic order
+            self._fast_rows = [(self._pubs[k].handle.publish_raw, self._encoders[k].one)
+                               for k in self._encoders]
         e = self._encoders
+        if t_ns.size < C.SampleEncoder.numpy_from:   # the usual one or two samples
+            (p_sf, e_sf), (p_lb, e_lb), (p_ub, e_ub), (p_tr, e_tr), (p_pf, e_pf), \
+                (p_bf, e_bf) = self._fast_rows
+            sf, lb, ub = (out.seat_frame_accel.tolist(), out.lower_body_accel.tolist(),
+                          out.upper_body_accel.tolist())
+            tr, tv = out.travel.tolist(), out.travel_velocity.tolist()
+            pf, bf = out.seat_pan_force.tolist(), out.backrest_force.tolist()
+            for k, tk in enumerate(t_ns.tolist()):  # all six topics of a sample together
+                sec, nsec = divmod(tk, 1_000_000_000)
+                p_sf(e_sf(sec, nsec, sf[k]))
+                p_lb(e_lb(sec, nsec, lb[k]))
+                p_ub(e_ub(sec, nsec, ub[k]))
+                p_tr(e_tr(sec, nsec, tr[k], tv[k]))
+                p_pf(e_pf(sec, nsec, pf[k]))
+                p_bf(e_bf(sec, nsec, bf[k]))
+            self.count.msgs_out += 6 * t_ns.size
+            return
         rows = [  # the messages of each topic, then published sample by sample
             (self._pubs['seat_frame_accel'],
              e['seat_frame_accel'].encode(t_ns, out.seat_frame_accel)),
@@ -609,6 +624,23 @@ class TwinNode(Node):
         """Send what is pending and a last diagnostics message (on shutdown)."""
         self._flush_block()
         self._publish_diagnostics()
+
+
+def _first_diverged(out) -> int:
+    """:func:`seat_twin.graph.chain.first_diverged` in one numpy pass.
+
+    The stepper's outputs are rows of one (11, N) block (``StepOutput``: views into one
+    block); when they are, the block is checked at once (the per-sample path calls this 1000
+    times a second), else the function of the chain does it field by field.
+    """
+    base = out.seat_frame_accel.base
+    if (base is not None and base.ndim == 2 and base.shape[0] == 11
+            and out.backrest_force.base is base and base.shape[1] == len(out)):
+        mag = np.abs(base)
+        if mag.max() <= DIVERGENCE_LIMIT:              # a NaN makes the max NaN: not <=
+            return -1
+        return int(np.argmax((~(mag <= DIVERGENCE_LIMIT)).any(axis=0)))
+    return first_diverged(out)
 
 
 def _slice(seg, a: int, b: int):
