@@ -57,10 +57,10 @@ import sys
 import numpy as np
 from rclpy.node import Node
 
+from seat_twin.bags.rate import fit_rate
 from seat_twin.errors import SeatTwinError
 from seat_twin.graph.blocks import unpack
 from seat_twin.graph.evaluation import SourceEvaluator
-from seat_twin.bags.rate import fit_rate
 from seat_twin.nodes import _common as C
 
 RIG_TOPICS = {'base': '/rig/floor_accel', 'seat': '/rig/seat_accel',
