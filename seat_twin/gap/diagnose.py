@@ -170,8 +170,15 @@ class Diagnosis:
 
     @property
     def culprits(self) -> list[str]:
-        """Attributed effects, in order."""
-        return [s['effect'] for s in self.steps]
+        """Attributed effects, the one the final model misses most without it first.
+
+        Ordered by ``heldout_contribution`` (drop-one: the held-out gap increase when the
+        effect is removed from the final model and the nuisance set is re-fitted without it),
+        largest first; one effect, or no contribution computed: the order found.
+        """
+        order = sorted(range(len(self.steps)),
+                       key=lambda i: (-self.steps[i].get('heldout_contribution', 0.0), i))
+        return [self.steps[i]['effect'] for i in order]
 
     def to_json(self) -> dict:
         """Return the JSON object of the diagnosis (keys documented in ``docs/gap.md``)."""
@@ -181,7 +188,10 @@ class Diagnosis:
                 'culprits': self.culprits,
                 'steps': [{k: s[k] for k in ('effect', 'params', 'heldout_gap_before',
                                              'heldout_gap_after', 'reduction', 'confidence',
-                                             'p_improves', 'heldout_gap_drift_refit')}
+                                             'p_improves', 'p_min',
+                                             'heldout_gap_drift_refit',
+                                             'heldout_gap_without',
+                                             'heldout_contribution')}
                           for s in self.steps],
                 'explained': self.explained, 'partial': self.partial,
                 'heldout_gap_noise_floor': self.noise_floor,
@@ -203,6 +213,37 @@ class Diagnosis:
                     'thresholds': self.thresholds, 'timing_s': self.timing_s,
                     'record': self.record})
         return out
+
+
+def step_p_min(p_min: float, step: int, n_candidates: int) -> float:
+    """Confidence an effect needs to be attributed at sequential step ``step``.
+
+    Parameters
+    ----------
+    p_min : float
+        Calibrated confidence threshold (``thresholds['p_min']``).
+    step : int
+        1 for the first step, 2, 3, ... for the later ones.
+    n_candidates : int
+        Candidates scored in that step (the best of them is the one tested).
+
+    Returns
+    -------
+    float
+        ``p_min`` in the first step; ``1 − (1 − p_min) / n_candidates`` later.
+
+    Notes
+    -----
+    The first step's acceptance is calibrated on drift-only null trials: g_min is set from
+    the null distribution of the *best* candidate of the whole library, so the selection of
+    the best among many is accounted for. Null trials never reach a later step, so nothing
+    was calibrated there; the later steps correct the selection of their best among
+    ``n_candidates`` by Bonferroni on the bootstrap probability P(J_h < J_before) instead
+    (family-wise error 1 − p_min over the candidates of the step).
+    """
+    if step <= 1 or n_candidates <= 1:
+        return float(p_min)
+    return 1.0 - (1.0 - float(p_min)) / n_candidates
 
 
 def _progress(total: int, enabled: bool, desc: str):
@@ -474,7 +515,8 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         # produces (a lag as short as an anti-alias filter's is not an effect)
         best = dict(next((r for r in ranking if r['credible']), ranking[0]))
         best['step'] = k + 1
-        gates = best['reduction'] >= thr['g_min'] and best['p_improves'] >= thr['p_min']
+        best['p_min'] = step_p_min(thr['p_min'], k + 1, len(cand))
+        gates = best['reduction'] >= thr['g_min'] and best['p_improves'] >= best['p_min']
         # drift is not an effect: the candidate must beat the current model with its
         # nuisance set refitted on the held-out data itself
         best['heldout_gap_drift_refit'] = drift_refit(current) if (gates or k == 0) \
@@ -491,6 +533,17 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         ctx.base = current
         ctx.fixed = ctx.fixed | {p.name for p in REGISTRY[best['effect']].parameters}
         remaining.remove(best['effect'])
+    # ---- ORDER: drop-one contribution of each attributed effect to the final model
+    if len(steps) > 1:
+        final_nuis = {k: v for k, v in current.overrides.items()
+                      if k in NUISANCE and k not in ctx.fixed}
+        for i, s in enumerate(steps):
+            others = [o for j, o in enumerate(steps) if j != i]
+            j_without = _heldout_without(
+                others, final_nuis, ctx if recalibrate else None,
+                lambda aug: float(_sq(meas_h, pred(aug), hold, scales).mean()))
+            s['heldout_gap_without'] = j_without
+            s['heldout_contribution'] = j_without - j_cur
     timing['fit'] = time.perf_counter() - t_fit
     timing['fit_simulations'] = ctx.n_evals
     timing['steps'] = len(rankings)
@@ -527,7 +580,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     verdict, culprit, partial = 'none', None, False
     if steps:
         if explained >= EXPLAINED_MIN:
-            verdict, culprit = 'effect', steps[0]['effect']
+            verdict = 'effect'
             partial = explained < PARTIAL_BELOW or j_cur > thr['j_none']
         else:
             verdict = 'unexplained'
@@ -538,7 +591,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     if bar is not None:
         bar.close()
     timing['total'] = time.perf_counter() - t_start
-    return Diagnosis(
+    d = Diagnosis(
         verdict=verdict, culprit=culprit, ranking=ranking, where=where, evidence=ev,
         subsystem=subsystem, heldout_j0=j0, heldout_j_uncalibrated=j_uncal,
         recalibrated=recal, thresholds=thr, timing_s=timing,
@@ -548,7 +601,46 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
                 'train_s': split / fs, 'heldout_s': n_hold / fs, 'fit_fs_hz': ctx.fs_hz},
         steps=steps, rejected=rejected, explained=float(explained), partial=partial,
         rankings=rankings, fits=first_fits, predictions=preds, split=split)
+    if verdict == 'effect':
+        d.culprit = d.culprits[0]
+    return d
+
+
+def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
+    """Held-out gap of the final model without one of its attributed effects.
+
+    Parameters
+    ----------
+    others : list of dict
+        The other attributed steps (``effect``, ``params``), applied in the order found.
+    nuisance : dict
+        Nuisance values of the final model (flat names).
+    ctx : FitContext or None
+        Training context: the nuisance set is re-fitted on it without the removed effect
+        (what the rest of the model can absorb of it); None keeps ``nuisance`` as it is (the
+        pipeline without re-calibration).
+    score : callable
+        Augmentation -> held-out gap J.
+
+    Returns
+    -------
+    float
+    """
+    rest = Augmentation(dict(nuisance))
+    fixed: set = set()
+    for o in others:
+        eff = REGISTRY[o['effect']]
+        rest = eff.augment(rest, o['params'])
+        fixed |= {p.name for p in eff.parameters}
+    if ctx is not None:
+        free = [k for k in NUISANCE if k not in fixed]
+        base = rest.without(free)
+        nuis, _j = calibrate_nuisance(ctx, base.with_, {k: v for k, v in rest.overrides.items()
+                                                         if k in free},
+                                      max_nfev=NUISANCE_MAX_NFEV, exclude=fixed)
+        rest = base.with_(nuis)
+    return score(rest)
 
 
 __all__ = ['Diagnosis', 'diagnose', 'load_thresholds', 'store_thresholds', 'block_bootstrap',
-           'THRESHOLDS_FILE', 'MAX_EFFECTS']
+           'step_p_min', 'THRESHOLDS_FILE', 'MAX_EFFECTS']

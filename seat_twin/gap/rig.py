@@ -184,7 +184,7 @@ class RigRecord:
 
 
 def _uniform_rate(path: str, topic: str, t_ns: np.ndarray) -> float:
-    from seat_twin.bags.rate import fit_rate   # the one estimator (robust fit on the index)
+    from seat_twin.bags.rate import fit_rate  # the one estimator (robust fit on the index)
 
     d = np.diff(t_ns)
     if d.size == 0 or np.any(d <= 0):
