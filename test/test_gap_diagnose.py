@@ -141,3 +141,52 @@ def test_strong_drift_only_is_no_effect(tmp_path):
     rec, _trial = _bag(tmp_path, 'none', 8, randomise=0.2, **DRIFT)
     d = diagnose(rec, TwinParams(), progress=False)
     assert d.verdict != 'effect', (d.steps, d.rejected)
+
+
+def test_later_steps_need_bonferroni_confidence():
+    """The first step keeps the calibrated p_min; step k ≥ 2 shares 1 − p_min among its m."""
+    from seat_twin.gap.diagnose import step_p_min
+
+    assert step_p_min(0.95, 1, 11) == 0.95
+    # 6 candidates in a later step: family-wise 5 % -> 0.05 / 6 each
+    assert step_p_min(0.95, 2, 6) == pytest.approx(1 - 0.05 / 6, abs=1e-12)
+    assert step_p_min(0.95, 3, 1) == 0.95
+
+
+def test_culprits_ordered_by_drop_one_contribution(tmp_path):
+    """Two sensor effects on two channels: each one's drop-one contribution is closed form.
+
+    Measured = twin with a gain g on channel A and a lag τ on channel B (nominal rig, no
+    acquisition faults, pipeline without re-calibration). Removing the gain from the final
+    model leaves the residual (g − 1) y_A on A, removing the lag y_B(t − τ) − y_B(t) on B;
+    each adds its mean square / s_c² / (number of channels) to the held-out gap. The culprits
+    come ordered by that increase, largest first.
+    """
+    from seat_twin.gap.model import Augmentation, predict, shift
+    from seat_twin.gap.where import channel_scales
+
+    chans = ['seat_frame_accel', 'seat_accel', 'travel', 'seat_pan_force']
+    trial = make_trial(np.random.default_rng(31), TwinParams(), DURATION_S, fs_hz=FS_HZ,
+                       effects=['sensor_gain', 'sensor_delay'], channels=chans)
+    rec = load_rig_bag(write_rig_bag(tmp_path / 'rig', trial.record,
+                                     t_ns=trial.info.get('t_ns')))
+    d = diagnose(rec, TwinParams(), progress=False, recalibrate=False)
+    assert sorted(d.culprits) == ['sensor_delay', 'sensor_gain'], (d.culprits, d.rejected)
+    (ca, g), = trial.truth['gains']
+    (cb, tau), = trial.truth['delays']
+    assert ca != cb
+    p = TwinParams()
+    y = predict(p, Augmentation(), rec.floor_x, rec.fs_hz, rec.channels, rec.floor_z)
+    scales = channel_scales(rec, p.body_mass_on_seat + p.seat_mass)
+    hold = slice(d.split, rec.n)
+
+    def ms(r, c):
+        r = r[hold]
+        return float(np.mean((r - r.mean()) ** 2)) / scales[c] ** 2 / len(rec.channels)
+    expect = {'sensor_gain': ms((g - 1.0) * y[ca], ca),
+              'sensor_delay': ms(shift(y[cb], rec.fs_hz, tau) - y[cb], cb)}
+    got = {s['effect']: s['heldout_contribution'] for s in d.steps}
+    for e in expect:   # measured within 0.3 % (fitted g and τ, noise cross terms)
+        assert got[e] == pytest.approx(expect[e], rel=0.02), (got, expect)
+    assert d.culprits == sorted(expect, key=lambda e: -expect[e])
+    assert d.culprit == d.culprits[0]
