@@ -190,3 +190,64 @@ def test_culprits_ordered_by_drop_one_contribution(tmp_path):
         assert got[e] == pytest.approx(expect[e], rel=0.02), (got, expect)
     assert d.culprits == sorted(expect, key=lambda e: -expect[e])
     assert d.culprit == d.culprits[0]
+
+
+def _level_case(gains):
+    """Floor at three levels; seat-frame channel = twin × a gain per level (noise-free)."""
+    from scipy import signal
+
+    from seat_twin.gap.diagnose import _level_masks
+    from seat_twin.gap.fitting import build_context
+    from seat_twin.gap.model import Augmentation, predict
+    from seat_twin.gap.rig import RigRecord
+    from seat_twin.gap.where import channel_scales, running_rms
+
+    fs, n = 250.0, 10000
+    rng = np.random.default_rng(3)
+    b, a = signal.butter(2, [0.5, 8.0], btype='band', fs=fs)
+    env = np.repeat([0.6, 1.5, 1.0, 0.6, 1.5], n // 5)
+    fx = signal.lfilter(b, a, rng.standard_normal(n)) * env
+    p = TwinParams()
+    y = predict(p, Augmentation(), fx, fs, ['seat_frame_accel', 'travel'])
+    rr = running_rms(fx, fs)
+    lo, hi = np.quantile(rr[int(3.0 * fs):], [1 / 3, 2 / 3])   # after the 3 s warm-up
+    g = np.where(rr <= lo, gains[0], np.where(rr >= hi, gains[2], gains[1]))
+    rec = RigRecord(fs, fx, None, {'seat_frame_accel': g * y['seat_frame_accel'],
+                                   'travel': y['travel']})
+    ctx = build_context(p, rec, channel_scales(rec, p.body_mass_on_seat + p.seat_mass))
+    return ctx, _level_masks(ctx), y['seat_frame_accel'][int(3.0 * fs):], rr[int(3.0 * fs):]
+
+
+def test_level_stability_of_a_right_and_an_imitating_mechanism():
+    """A constant gain carries over between levels; a level-dependent one does not.
+
+    Gain g_L in the low third of the running rms, g_H in the high third: ``sensor_gain``
+    fitted on each third finds g_L and g_H exactly (least squares, noise-free), and the
+    cross-prediction loss is min(Δ_L, Δ_H) / (E_L + E_H) with Δ_b = (g_H − g_L)² m_b and
+    E_b = (g_b − 1)² m_b, m_b the mean square of the twin's channel (about its mean) in
+    band b (the channel scale and count cancel).
+    """
+    from seat_twin.gap.diagnose import LEVEL_LOSS_MAX, level_stability
+    from seat_twin.gap.effects import REGISTRY
+    from seat_twin.gap.model import Augmentation
+
+    gain = REGISTRY['sensor_gain']
+    ctx, masks, _y, _rr = _level_case((1.2, 1.2, 1.2))
+    right = level_stability(ctx, gain, Augmentation(), masks)
+    assert right['params_low']['gain'] == pytest.approx(1.2, rel=1e-6)
+    assert right['params_high']['gain'] == pytest.approx(1.2, rel=1e-6)
+    assert right['loss'] < 1e-6
+
+    g_lo, g_hi = 1.3, 1.1
+    ctx, masks, y, rr = _level_case((g_lo, 1.2, g_hi))
+    imit = level_stability(ctx, gain, Augmentation(), masks)
+    assert imit['params_low']['gain'] == pytest.approx(g_lo, rel=1e-6)
+    assert imit['params_high']['gain'] == pytest.approx(g_hi, rel=1e-6)
+    m = {}
+    for band, mask in masks.items():
+        v = y[mask[0]]
+        m[band] = float(np.mean((v - v.mean()) ** 2))
+    expect = ((g_hi - g_lo) ** 2 * min(m['low'], m['high'])
+              / ((g_lo - 1) ** 2 * m['low'] + (g_hi - 1) ** 2 * m['high']))
+    assert imit['loss'] == pytest.approx(expect, rel=1e-6)
+    assert imit['loss'] > LEVEL_LOSS_MAX
