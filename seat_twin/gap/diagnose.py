@@ -16,13 +16,20 @@
    ``P(J_h < J_before)`` and ``P_best(h)`` (share of resamples in which h has the lowest gap).
 5. Tests of an effect (thresholds calibrated on drift-only null trials, see
    :func:`load_thresholds`): held-out reduction 1 − J_h/J_before ≥ g_min, P(J_h < J_before) ≥
-   p_min, and J_h below the gap of the current model whose nuisance set is refitted *on the
-   held-out part itself* — what parameter drift alone can explain (drift is not an effect).
+   p_min (from step 2 on Bonferroni-corrected over the step's candidates,
+   :func:`step_p_min`), and J_h below the gap of the current model whose nuisance set is
+   refitted *on the held-out part itself* — what parameter drift alone can explain (drift is
+   not an effect). With several effects attributed, the culprits are ordered by their
+   drop-one contribution to the final model (held-out gap increase without each, nuisance
+   re-fitted); each is also refitted on the low and the high excitation third of the
+   training part (:func:`level_stability`).
 6. Verdict: ``effect`` when at least one effect is attributed and the attributed effects
    explain at least half of the excess gap (J₀ − j_floor); ``unexplained`` when they explain
    less (the attributed ones are the partial explanation) or when none passes and J₀ > j_none;
    else ``none`` (J₀ ≤ j_none and J₀ ≤ r_none × the record's noise floor). An ``effect``
-   verdict whose final gap is still above j_none is flagged ``partial``.
+   verdict is flagged ``partial`` when they explain < 80 %, its final gap is still above
+   j_none, or an effect's parameters do not carry over between excitation levels
+   (``loss`` > :data:`LEVEL_LOSS_MAX`).
 
 The diagnoser knows only the record and the nominal parameters (never the truth of a
 validation trial).
@@ -196,7 +203,8 @@ class Diagnosis:
                                              'p_improves', 'p_min',
                                              'heldout_gap_drift_refit',
                                              'heldout_gap_without',
-                                             'heldout_contribution')}
+                                             'heldout_contribution', 'level_stability')
+                           if k in s}   # the drop-one keys: with two or more effects
                           for s in self.steps],
                 'explained': self.explained, 'partial': self.partial,
                 'heldout_gap_noise_floor': self.noise_floor,

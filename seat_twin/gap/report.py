@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from seat_twin.gap.diagnose import LEVEL_LOSS_MAX, PARTIAL_BELOW
 from seat_twin.jsonio import dumps
 
 
@@ -39,9 +40,21 @@ def summary(d) -> str:
                          f"{s['effect']} +{s['heldout_contribution']:.4f}"
                          for s in sorted(d.steps, key=lambda s: -s['heldout_contribution'])))
         if d.partial:
-            L.append(f"  PARTIAL: the gap left ({d.steps[-1]['heldout_gap_after']:.4f}) is "
-                     f"still above what noise explains ({thr['j_none']:.4f}); something outside "
-                     f"the library remains (see WHERE)")
+            why = []
+            if d.explained < PARTIAL_BELOW:
+                why.append(f'they explain only {d.explained:.0%} (< {PARTIAL_BELOW:.0%})')
+            if d.steps[-1]['heldout_gap_after'] > thr['j_none']:
+                why.append(f"the gap left ({d.steps[-1]['heldout_gap_after']:.4f}) is above "
+                           f"what noise explains ({thr['j_none']:.4f})")
+            for s in d.steps:
+                lv = s.get('level_stability') or {}
+                if lv.get('loss', 0.0) > LEVEL_LOSS_MAX:
+                    why.append(f"{s['effect']}'s parameters do not hold across excitation "
+                               f"levels (low {_params_text(lv['params_low'])}, high "
+                               f"{_params_text(lv['params_high'])}: {lv['loss']:.0%} of what "
+                               f"it explains lost; it may imitate another mechanism)")
+            L.append('  PARTIAL: ' + '; '.join(why) + '; something outside the library '
+                     'may remain (see WHERE)')
     elif d.verdict == 'none':
         L.append(f"VERDICT: none - the re-calibrated twin explains the data within noise "
                  f"(held-out gap {d.heldout_j0:.4f} <= {thr['j_none']:.4f}, no candidate "
