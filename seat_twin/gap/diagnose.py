@@ -21,15 +21,13 @@
    refitted *on the held-out part itself* — what parameter drift alone can explain (drift is
    not an effect). With several effects attributed, the culprits are ordered by their
    drop-one contribution to the final model (held-out gap increase without each, nuisance
-   re-fitted); each is also refitted on the low and the high excitation third of the
-   training part (:func:`level_stability`).
+   re-fitted).
 6. Verdict: ``effect`` when at least one effect is attributed and the attributed effects
    explain at least half of the excess gap (J₀ − j_floor); ``unexplained`` when they explain
    less (the attributed ones are the partial explanation) or when none passes and J₀ > j_none;
    else ``none`` (J₀ ≤ j_none and J₀ ≤ r_none × the record's noise floor). An ``effect``
-   verdict is flagged ``partial`` when they explain < 80 %, its final gap is still above
-   j_none, or an effect's parameters do not carry over between excitation levels
-   (``loss`` > :data:`LEVEL_LOSS_MAX`).
+   verdict is flagged ``partial`` when they explain < 80 % or its final gap is still above
+   j_none.
 
 The diagnoser knows only the record and the nominal parameters (never the truth of a
 validation trial).
@@ -55,7 +53,6 @@ from seat_twin.gap.fitting import (
     Fit,
     build_context,
     calibrate_nuisance,
-    masked_context,
     refit_jointly,
 )
 from seat_twin.gap.model import Augmentation, predict
@@ -74,10 +71,6 @@ LATER_CANDIDATES = 6     # candidates searched in the later steps (best of the p
 MAX_EFFECTS = 3          # at most this many effects attributed
 EXPLAINED_MIN = 0.5      # attributed effects must explain this share of the excess gap
 PARTIAL_BELOW = 0.8      # an effect verdict explaining less is flagged partial
-#: an attributed effect whose parameters fitted on the low-level third of the training part
-#: and on its high-level third lose, each on the other's samples, more than this share of
-#: what the effect explains within them is an imitation: the verdict is flagged partial
-LEVEL_LOSS_MAX = 0.1
 THRESHOLD_KEYS = ('g_min', 'p_min', 'j_none')
 
 
@@ -203,7 +196,7 @@ class Diagnosis:
                                              'p_improves', 'p_min',
                                              'heldout_gap_drift_refit',
                                              'heldout_gap_without',
-                                             'heldout_contribution', 'level_stability')
+                                             'heldout_contribution')
                            if k in s}   # the drop-one keys: with two or more effects
                           for s in self.steps],
                 'explained': self.explained, 'partial': self.partial,
@@ -559,18 +552,6 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
             s['heldout_contribution'] = j_without - j_cur
     timing['fit'] = time.perf_counter() - t_fit
     timing['fit_simulations'] = ctx.n_evals
-
-    # ---- STABILITY: each attributed effect refitted on the low and the high excitation level
-    t_lvl = time.perf_counter()
-    if steps:
-        final_nuis = {k: v for k, v in current.overrides.items()
-                      if k in NUISANCE and k not in ctx.fixed}
-        masks = _level_masks(ctx)
-        for i, s in enumerate(steps):
-            others = [o for j, o in enumerate(steps) if j != i]
-            s['level_stability'] = level_stability(ctx, REGISTRY[s['effect']],
-                                                   _rebuild(final_nuis, others), masks)
-    timing['level_stability'] = time.perf_counter() - t_lvl
     timing['steps'] = len(rankings)
 
     # ---- HOW FAR: held-out per channel and SEAT, baseline vs the top 3 of the first step
@@ -606,8 +587,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     if steps:
         if explained >= EXPLAINED_MIN:
             verdict = 'effect'
-            partial = (explained < PARTIAL_BELOW or j_cur > thr['j_none']
-                       or any(s['level_stability']['loss'] > LEVEL_LOSS_MAX for s in steps))
+            partial = explained < PARTIAL_BELOW or j_cur > thr['j_none']
         else:
             verdict = 'unexplained'
     elif j0 > thr['j_none'] or (j_floor > 0 and j0 > thr.get('r_none', math.inf) * j_floor):
@@ -632,85 +612,6 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     return d
 
 
-def _rebuild(nuisance: dict, steps: list[dict]) -> Augmentation:
-    """Return the model of nuisance values ``nuisance`` plus the attributed ``steps``."""
-    aug = Augmentation(dict(nuisance))
-    for s in steps:
-        aug = REGISTRY[s['effect']].augment(aug, s['params'])
-    return aug
-
-
-def _level_masks(ctx) -> dict[str, list[np.ndarray]]:
-    """Per chunk of ``ctx``, the samples of the low and of the high excitation level.
-
-    Lower and upper terciles (over the whole training part) of the 2 s running rms of the
-    fore-and-aft floor acceleration (:func:`seat_twin.gap.where.running_rms`).
-    """
-    rr = [W.running_rms(ch.floor_x, ctx.fs_hz)[ch.skip:] for ch in ctx.chunks]
-    lo, hi = np.quantile(np.concatenate(rr), [1 / 3, 2 / 3])
-    return {'low': [r <= lo for r in rr], 'high': [r >= hi for r in rr]}
-
-
-def level_stability(ctx, effect, rest: Augmentation, masks: dict) -> dict:
-    """Whether an effect's parameters hold across excitation levels (cross-prediction).
-
-    The effect is fitted on top of ``rest`` (the final model without it) on the low-level
-    samples only (θ_L) and on the high-level samples only (θ_H). Within band b it explains
-    E_b = J_b(rest) − J_b(θ_b); the parameters of the other band lose
-    Δ_b = J_b(θ_other) − J_b(θ_b) there.
-
-    Parameters
-    ----------
-    ctx : FitContext
-        Training context.
-    effect : Effect
-    rest : Augmentation
-        The final model without ``effect``.
-    masks : dict
-        ``low`` / ``high``: per chunk, boolean masks of the scored samples
-        (:func:`_level_masks`).
-
-    Returns
-    -------
-    dict
-        ``params_low``, ``params_high``, ``explained_low``, ``explained_high`` (E_b),
-        ``loss_low``, ``loss_high`` (Δ_b) and ``loss`` = min(Δ_L, Δ_H) / (E_L + E_H) [1].
-
-    Notes
-    -----
-    A mechanism that is right has one set of parameters for every level, so at least one
-    direction loses nothing but estimation noise (the other may lose when a band does not
-    show the effect at all, e.g. an end stop never reached at the low level, where any
-    longer stroke fits). An effect that only imitates an amplitude-dependent mechanism
-    (an end stop for a hardening spring, a higher sliding friction for stiction) needs other
-    parameters at each level: both directions lose, and ``loss`` is large. The minimum over
-    the two directions keeps an unobservable band from flagging a right mechanism.
-    """
-    ctxs = {b: masked_context(ctx, masks[b], rest) for b in ('low', 'high')}
-    fits = {}
-    for b, cb in ctxs.items():
-        try:
-            fits[b] = effect.fit(cb)
-        except ParameterError:
-            fits[b] = None
-    if fits['low'] is None or fits['high'] is None:
-        return {'loss': 0.0, 'params_low': None, 'params_high': None}
-    out = {'params_low': fits['low'].params, 'params_high': fits['high'].params}
-    e_sum = 0.0
-    losses = []
-    for b, other in (('low', 'high'), ('high', 'low')):
-        cb = ctxs[b]
-        j_own = cb.j(effect.augment(rest, fits[b].params))
-        j_other = cb.j(effect.augment(rest, fits[other].params))
-        e_b = max(cb.j(rest) - j_own, 0.0)
-        out[f'explained_{b}'] = e_b
-        out[f'loss_{b}'] = j_other - j_own
-        e_sum += e_b
-        losses.append(max(j_other - j_own, 0.0))
-    out['loss'] = float(min(losses) / e_sum) if e_sum > 0 else 0.0
-    return out
-
-
 def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
     """Held-out gap of the final model without one of its attributed effects.
 
@@ -731,8 +632,12 @@ def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
     -------
     float
     """
-    rest = _rebuild(nuisance, others)
-    fixed = {p.name for o in others for p in REGISTRY[o['effect']].parameters}
+    rest = Augmentation(dict(nuisance))
+    fixed: set = set()
+    for o in others:
+        eff = REGISTRY[o['effect']]
+        rest = eff.augment(rest, o['params'])
+        fixed |= {p.name for p in eff.parameters}
     if ctx is not None:
         free = [k for k in NUISANCE if k not in fixed]
         base = rest.without(free)

@@ -47,22 +47,12 @@ class Chunk:
         Channel -> (N,) measured values.
     skip : int
         Samples discarded at the start (the twin starts at rest).
-    mask : ndarray of bool, shape (N - skip,), optional
-        Scored samples after ``skip`` (None: all); the twin is still simulated over the
-        whole chunk (a fit restricted to one excitation level, see :func:`masked_context`).
     """
 
     floor_x: np.ndarray
     floor_z: np.ndarray | None
     meas: dict
     skip: int
-    mask: np.ndarray | None = None
-
-    @property
-    def n_scored(self) -> int:
-        """Samples scored per channel."""
-        n = self.floor_x.size - self.skip
-        return n if self.mask is None else int(np.count_nonzero(self.mask))
 
 
 @dataclass
@@ -136,10 +126,7 @@ class FitContext:
         for ch, out in zip(self.chunks, outs, strict=True):
             for c in self.names:
                 r = (ch.meas[c][ch.skip:] - out[c][ch.skip:]) / self.scales[c]
-                if ch.mask is not None:
-                    r = r[ch.mask]
-                if r.size:
-                    parts.append(r - r.mean())
+                parts.append(r - r.mean())
         return np.concatenate(parts) / math.sqrt(len(self.names))
 
     def residual(self, aug: Augmentation) -> np.ndarray:
@@ -149,7 +136,7 @@ class FitContext:
     @property
     def n_train(self) -> int:
         """Samples scored per channel."""
-        return sum(ch.n_scored for ch in self.chunks)
+        return sum(ch.floor_x.size - ch.skip for ch in self.chunks)
 
     def j(self, aug: Augmentation) -> float:
         """Training gap J (mean NMSE over channels) of ``aug``."""
@@ -198,28 +185,6 @@ def build_context(nominal: TwinParams, train, scales: dict) -> FitContext:
     chunks = [Chunk(fx[a:b], None if fz is None else fz[a:b],
                     {c: v[a:b] for c, v in meas.items()}, warm) for a, b in bounds]
     return FitContext(nominal, list(train.channels), scales, fs, chunks, fz is not None)
-
-
-def masked_context(ctx: FitContext, masks: list, base: Augmentation) -> FitContext:
-    """Return a copy of ``ctx`` that scores only the samples of ``masks`` (one per chunk).
-
-    Parameters
-    ----------
-    ctx : FitContext
-    masks : list of ndarray of bool
-        Per chunk, shape (N - skip,): the samples to score.
-    base : Augmentation
-        What the candidates of the copy are fitted on top of.
-
-    Returns
-    -------
-    FitContext
-        Same chunks, rate, channels, scales and fixed parameters; its own simulation cache.
-    """
-    chunks = [Chunk(ch.floor_x, ch.floor_z, ch.meas, ch.skip, np.asarray(m, bool))
-              for ch, m in zip(ctx.chunks, masks, strict=True)]
-    return FitContext(ctx.nominal, ctx.names, ctx.scales, ctx.fs_hz, chunks, ctx.has_z,
-                      base=base, fixed=ctx.fixed)
 
 
 def fit_scalar(ctx: FitContext, make: Callable[[float], Augmentation], grid, lo: float,
@@ -587,7 +552,6 @@ def values_of(aug: Augmentation, names) -> dict[str, Any]:
     return {n: aug.overrides[n] for n in names if n in aug.overrides}
 
 
-__all__ = ['FitContext', 'Chunk', 'build_context', 'masked_context', 'fit_scalar', 'clip',
-           'NUISANCE', 'MASSES',
+__all__ = ['FitContext', 'Chunk', 'build_context', 'fit_scalar', 'clip', 'NUISANCE', 'MASSES',
            'active_nuisance', 'calibrate_nuisance', 'Param', 'Fit', 'Effect',
            'refit_jointly', 'values_of', 'FIT_FS_MAX_HZ', 'FIT_MAX_S', 'WARMUP_S']

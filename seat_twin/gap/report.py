@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from seat_twin.gap.diagnose import LEVEL_LOSS_MAX, PARTIAL_BELOW
+from seat_twin.gap.diagnose import PARTIAL_BELOW
 from seat_twin.jsonio import dumps
 
 
@@ -46,13 +46,6 @@ def summary(d) -> str:
             if d.steps[-1]['heldout_gap_after'] > thr['j_none']:
                 why.append(f"the gap left ({d.steps[-1]['heldout_gap_after']:.4f}) is above "
                            f"what noise explains ({thr['j_none']:.4f})")
-            for s in d.steps:
-                lv = s.get('level_stability') or {}
-                if lv.get('loss', 0.0) > LEVEL_LOSS_MAX:
-                    why.append(f"{s['effect']}'s parameters do not hold across excitation "
-                               f"levels (low {_params_text(lv['params_low'])}, high "
-                               f"{_params_text(lv['params_high'])}: {lv['loss']:.0%} of what "
-                               f"it explains lost; it may imitate another mechanism)")
             L.append('  PARTIAL: ' + '; '.join(why) + '; something outside the library '
                      'may remain (see WHERE)')
     elif d.verdict == 'none':

@@ -105,9 +105,7 @@ def run_trial(task: dict, pool=None) -> dict:
         'steps': [{k: s.get(k) for k in ('effect', 'params', 'reduction', 'p_improves',
                                          'p_min', 'confidence', 'heldout_gap_before',
                                          'heldout_gap_after', 'heldout_gap_drift_refit',
-                                         'heldout_contribution')}
-                  | {'level_loss': s['level_stability']['loss'],
-                     'level_stability': s['level_stability']} for s in d.steps],
+                                         'heldout_contribution')} for s in d.steps],
         'top': top['effect'] if top else None,
         'top_reduction': best['reduction'] if best else 0.0,
         'top_p_improves': best['p_improves'] if best else 0.0,

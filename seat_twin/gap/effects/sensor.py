@@ -86,12 +86,8 @@ def fit_sensor_gain(ctx: FitContext):
     for c in ctx.names:
         num = den = 0.0
         for ch, b in zip(ctx.chunks, base_out, strict=True):
-            y, s = ch.meas[c][ch.skip:], b[c][ch.skip:]
-            if ch.mask is not None:   # scored samples only (a fit on one excitation level)
-                y, s = y[ch.mask], s[ch.mask]
-            if not y.size:
-                continue
-            y, s = y - y.mean(), s - s.mean()
+            y = ch.meas[c][ch.skip:] - ch.meas[c][ch.skip:].mean()
+            s = b[c][ch.skip:] - b[c][ch.skip:].mean()
             num += float(np.dot(y, s))
             den += float(np.dot(s, s))
         if den <= 0:
