@@ -143,24 +143,13 @@ def test_strong_drift_only_is_no_effect(tmp_path):
     assert d.verdict != 'effect', (d.steps, d.rejected)
 
 
-def test_later_steps_need_bonferroni_confidence():
-    """The first step keeps the calibrated p_min; step k ≥ 2 shares 1 − p_min among its m."""
-    from seat_twin.gap.diagnose import step_p_min
-
-    assert step_p_min(0.95, 1, 11) == 0.95
-    # 6 candidates in a later step: family-wise 5 % -> 0.05 / 6 each
-    assert step_p_min(0.95, 2, 6) == pytest.approx(1 - 0.05 / 6, abs=1e-12)
-    assert step_p_min(0.95, 3, 1) == 0.95
-
-
-def test_culprits_ordered_by_drop_one_contribution(tmp_path):
+def test_drop_one_contribution_of_two_effects(tmp_path):
     """Two sensor effects on two channels: each one's drop-one contribution is closed form.
 
     Measured = twin with a gain g on channel A and a lag τ on channel B (nominal rig, no
     acquisition faults, pipeline without re-calibration). Removing the gain from the final
     model leaves the residual (g − 1) y_A on A, removing the lag y_B(t − τ) − y_B(t) on B;
-    each adds its mean square / s_c² / (number of channels) to the held-out gap. The culprits
-    come ordered by that increase, largest first.
+    each adds its mean square / s_c² / (number of channels) to the held-out gap.
     """
     from seat_twin.gap.model import Augmentation, predict, shift
     from seat_twin.gap.where import channel_scales
@@ -188,5 +177,4 @@ def test_culprits_ordered_by_drop_one_contribution(tmp_path):
     got = {s['effect']: s['heldout_contribution'] for s in d.steps}
     for e in expect:   # measured within 0.3 % (fitted g and τ, noise cross terms)
         assert got[e] == pytest.approx(expect[e], rel=0.02), (got, expect)
-    assert d.culprits == sorted(expect, key=lambda e: -expect[e])
-    assert d.culprit == d.culprits[0]
+    assert d.culprit == d.culprits[0] == d.steps[0]['effect']

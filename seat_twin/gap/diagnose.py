@@ -16,12 +16,10 @@
    ``P(J_h < J_before)`` and ``P_best(h)`` (share of resamples in which h has the lowest gap).
 5. Tests of an effect (thresholds calibrated on drift-only null trials, see
    :func:`load_thresholds`): held-out reduction 1 − J_h/J_before ≥ g_min, P(J_h < J_before) ≥
-   p_min (from step 2 on Bonferroni-corrected over the step's candidates,
-   :func:`step_p_min`), and J_h below the gap of the current model whose nuisance set is
-   refitted *on the held-out part itself* — what parameter drift alone can explain (drift is
-   not an effect). With several effects attributed, the culprits are ordered by their
-   drop-one contribution to the final model (held-out gap increase without each, nuisance
-   re-fitted).
+   p_min, and J_h below the gap of the current model whose nuisance set is refitted *on the
+   held-out part itself* — what parameter drift alone can explain (drift is not an effect).
+   With several effects attributed, each one's drop-one contribution to the final model is
+   reported (held-out gap increase without it, nuisance re-fitted); it does not reorder them.
 6. Verdict: ``effect`` when at least one effect is attributed and the attributed effects
    explain at least half of the excess gap (J₀ − j_floor); ``unexplained`` when they explain
    less (the attributed ones are the partial explanation) or when none passes and J₀ > j_none;
@@ -175,15 +173,8 @@ class Diagnosis:
 
     @property
     def culprits(self) -> list[str]:
-        """Attributed effects, the one the final model misses most without it first.
-
-        Ordered by ``heldout_contribution`` (drop-one: the held-out gap increase when the
-        effect is removed from the final model and the nuisance set is re-fitted without it),
-        largest first; one effect, or no contribution computed: the order found.
-        """
-        order = sorted(range(len(self.steps)),
-                       key=lambda i: (-self.steps[i].get('heldout_contribution', 0.0), i))
-        return [self.steps[i]['effect'] for i in order]
+        """Attributed effects, in the order found."""
+        return [s['effect'] for s in self.steps]
 
     def to_json(self) -> dict:
         """Return the JSON object of the diagnosis (keys documented in ``docs/gap.md``)."""
@@ -193,8 +184,7 @@ class Diagnosis:
                 'culprits': self.culprits,
                 'steps': [{k: s[k] for k in ('effect', 'params', 'heldout_gap_before',
                                              'heldout_gap_after', 'reduction', 'confidence',
-                                             'p_improves', 'p_min',
-                                             'heldout_gap_drift_refit',
+                                             'p_improves', 'heldout_gap_drift_refit',
                                              'heldout_gap_without',
                                              'heldout_contribution')
                            if k in s}   # the drop-one keys: with two or more effects
@@ -219,37 +209,6 @@ class Diagnosis:
                     'thresholds': self.thresholds, 'timing_s': self.timing_s,
                     'record': self.record})
         return out
-
-
-def step_p_min(p_min: float, step: int, n_candidates: int) -> float:
-    """Confidence an effect needs to be attributed at sequential step ``step``.
-
-    Parameters
-    ----------
-    p_min : float
-        Calibrated confidence threshold (``thresholds['p_min']``).
-    step : int
-        1 for the first step, 2, 3, ... for the later ones.
-    n_candidates : int
-        Candidates scored in that step (the best of them is the one tested).
-
-    Returns
-    -------
-    float
-        ``p_min`` in the first step; ``1 − (1 − p_min) / n_candidates`` later.
-
-    Notes
-    -----
-    The first step's acceptance is calibrated on drift-only null trials: g_min is set from
-    the null distribution of the *best* candidate of the whole library, so the selection of
-    the best among many is accounted for. Null trials never reach a later step, so nothing
-    was calibrated there; the later steps correct the selection of their best among
-    ``n_candidates`` by Bonferroni on the bootstrap probability P(J_h < J_before) instead
-    (family-wise error 1 − p_min over the candidates of the step).
-    """
-    if step <= 1 or n_candidates <= 1:
-        return float(p_min)
-    return 1.0 - (1.0 - float(p_min)) / n_candidates
 
 
 def _progress(total: int, enabled: bool, desc: str):
@@ -521,8 +480,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         # produces (a lag as short as an anti-alias filter's is not an effect)
         best = dict(next((r for r in ranking if r['credible']), ranking[0]))
         best['step'] = k + 1
-        best['p_min'] = step_p_min(thr['p_min'], k + 1, len(cand))
-        gates = best['reduction'] >= thr['g_min'] and best['p_improves'] >= best['p_min']
+        gates = best['reduction'] >= thr['g_min'] and best['p_improves'] >= thr['p_min']
         # drift is not an effect: the candidate must beat the current model with its
         # nuisance set refitted on the held-out data itself
         best['heldout_gap_drift_refit'] = drift_refit(current) if (gates or k == 0) \
@@ -539,7 +497,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         ctx.base = current
         ctx.fixed = ctx.fixed | {p.name for p in REGISTRY[best['effect']].parameters}
         remaining.remove(best['effect'])
-    # ---- ORDER: drop-one contribution of each attributed effect to the final model
+    # ---- drop-one contribution of each attributed effect to the final model (reported)
     if len(steps) > 1:
         final_nuis = {k: v for k, v in current.overrides.items()
                       if k in NUISANCE and k not in ctx.fixed}
@@ -608,7 +566,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         steps=steps, rejected=rejected, explained=float(explained), partial=partial,
         rankings=rankings, fits=first_fits, predictions=preds, split=split)
     if verdict == 'effect':
-        d.culprit = d.culprits[0]
+        d.culprit = steps[0]['effect']
     return d
 
 
@@ -649,4 +607,4 @@ def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
 
 
 __all__ = ['Diagnosis', 'diagnose', 'load_thresholds', 'store_thresholds', 'block_bootstrap',
-           'step_p_min', 'THRESHOLDS_FILE', 'MAX_EFFECTS']
+           'THRESHOLDS_FILE', 'MAX_EFFECTS']

@@ -35,10 +35,9 @@ def summary(d) -> str:
         L.append(f"VERDICT: effect -> {names}; together they explain {d.explained:.0%} of the "
                  f"excess held-out gap")
         if len(d.steps) > 1:
-            L.append('  order: by what the final model loses without each effect (drop-one, '
-                     'nuisance re-fitted): ' + ', '.join(
-                         f"{s['effect']} +{s['heldout_contribution']:.4f}"
-                         for s in sorted(d.steps, key=lambda s: -s['heldout_contribution'])))
+            L.append('  held-out gap the final model loses without each (drop-one, nuisance '
+                     're-fitted): ' + ', '.join(f"{s['effect']} +{s['heldout_contribution']:.4f}"
+                                                for s in d.steps))
         if d.partial:
             why = []
             if d.explained < PARTIAL_BELOW:
@@ -70,7 +69,7 @@ def summary(d) -> str:
         r = d.rejected
         L.append(f"  not attributed (step {r['step']}): {r['effect']} reduction "
                  f"{r['reduction']:.0%} (g_min {thr['g_min']:.0%}), P(improves) "
-                 f"{r['p_improves']:.3f} (p_min {r.get('p_min', thr['p_min']):.4g}), held-out gap "
+                 f"{r['p_improves']:.3f} (p_min {thr['p_min']}), held-out gap "
                  f"{r['heldout_gap_after']:.4f} vs drift-only refit "
                  f"{_fmt(r.get('heldout_gap_drift_refit'))}")
     L.append(f"thresholds: {thr.get('file', 'given by the caller')}")

@@ -103,7 +103,7 @@ def run_trial(task: dict, pool=None) -> dict:
         'partial': d.partial, 'explained': d.explained,
         'predicted': d.culprit if d.verdict == 'effect' else d.verdict,
         'steps': [{k: s.get(k) for k in ('effect', 'params', 'reduction', 'p_improves',
-                                         'p_min', 'confidence', 'heldout_gap_before',
+                                         'confidence', 'heldout_gap_before',
                                          'heldout_gap_after', 'heldout_gap_drift_refit',
                                          'heldout_contribution')} for s in d.steps],
         'top': top['effect'] if top else None,
