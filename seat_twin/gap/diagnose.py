@@ -18,11 +18,14 @@
    :func:`load_thresholds`): held-out reduction 1 − J_h/J_before ≥ g_min, P(J_h < J_before) ≥
    p_min, and J_h below the gap of the current model whose nuisance set is refitted *on the
    held-out part itself* — what parameter drift alone can explain (drift is not an effect).
+   With several effects attributed, each one's drop-one contribution to the final model is
+   reported (held-out gap increase without it, nuisance re-fitted); it does not reorder them.
 6. Verdict: ``effect`` when at least one effect is attributed and the attributed effects
    explain at least half of the excess gap (J₀ − j_floor); ``unexplained`` when they explain
    less (the attributed ones are the partial explanation) or when none passes and J₀ > j_none;
    else ``none`` (J₀ ≤ j_none and J₀ ≤ r_none × the record's noise floor). An ``effect``
-   verdict whose final gap is still above j_none is flagged ``partial``.
+   verdict is flagged ``partial`` when they explain < 80 % or its final gap is still above
+   j_none.
 
 The diagnoser knows only the record and the nominal parameters (never the truth of a
 validation trial).
@@ -170,7 +173,7 @@ class Diagnosis:
 
     @property
     def culprits(self) -> list[str]:
-        """Attributed effects, in order."""
+        """Attributed effects, in the order found."""
         return [s['effect'] for s in self.steps]
 
     def to_json(self) -> dict:
@@ -181,7 +184,10 @@ class Diagnosis:
                 'culprits': self.culprits,
                 'steps': [{k: s[k] for k in ('effect', 'params', 'heldout_gap_before',
                                              'heldout_gap_after', 'reduction', 'confidence',
-                                             'p_improves', 'heldout_gap_drift_refit')}
+                                             'p_improves', 'heldout_gap_drift_refit',
+                                             'heldout_gap_without',
+                                             'heldout_contribution')
+                           if k in s}   # the drop-one keys: with two or more effects
                           for s in self.steps],
                 'explained': self.explained, 'partial': self.partial,
                 'heldout_gap_noise_floor': self.noise_floor,
@@ -491,6 +497,17 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         ctx.base = current
         ctx.fixed = ctx.fixed | {p.name for p in REGISTRY[best['effect']].parameters}
         remaining.remove(best['effect'])
+    # ---- drop-one contribution of each attributed effect to the final model (reported)
+    if len(steps) > 1:
+        final_nuis = {k: v for k, v in current.overrides.items()
+                      if k in NUISANCE and k not in ctx.fixed}
+        for i, s in enumerate(steps):
+            others = [o for j, o in enumerate(steps) if j != i]
+            j_without = _heldout_without(
+                others, final_nuis, ctx if recalibrate else None,
+                lambda aug: float(_sq(meas_h, pred(aug), hold, scales).mean()))
+            s['heldout_gap_without'] = j_without
+            s['heldout_contribution'] = j_without - j_cur
     timing['fit'] = time.perf_counter() - t_fit
     timing['fit_simulations'] = ctx.n_evals
     timing['steps'] = len(rankings)
@@ -527,7 +544,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     verdict, culprit, partial = 'none', None, False
     if steps:
         if explained >= EXPLAINED_MIN:
-            verdict, culprit = 'effect', steps[0]['effect']
+            verdict = 'effect'
             partial = explained < PARTIAL_BELOW or j_cur > thr['j_none']
         else:
             verdict = 'unexplained'
@@ -538,7 +555,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     if bar is not None:
         bar.close()
     timing['total'] = time.perf_counter() - t_start
-    return Diagnosis(
+    d = Diagnosis(
         verdict=verdict, culprit=culprit, ranking=ranking, where=where, evidence=ev,
         subsystem=subsystem, heldout_j0=j0, heldout_j_uncalibrated=j_uncal,
         recalibrated=recal, thresholds=thr, timing_s=timing,
@@ -548,6 +565,45 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
                 'train_s': split / fs, 'heldout_s': n_hold / fs, 'fit_fs_hz': ctx.fs_hz},
         steps=steps, rejected=rejected, explained=float(explained), partial=partial,
         rankings=rankings, fits=first_fits, predictions=preds, split=split)
+    if verdict == 'effect':
+        d.culprit = steps[0]['effect']
+    return d
+
+
+def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
+    """Held-out gap of the final model without one of its attributed effects.
+
+    Parameters
+    ----------
+    others : list of dict
+        The other attributed steps (``effect``, ``params``), applied in the order found.
+    nuisance : dict
+        Nuisance values of the final model (flat names).
+    ctx : FitContext or None
+        Training context: the nuisance set is re-fitted on it without the removed effect
+        (what the rest of the model can absorb of it); None keeps ``nuisance`` as it is (the
+        pipeline without re-calibration).
+    score : callable
+        Augmentation -> held-out gap J.
+
+    Returns
+    -------
+    float
+    """
+    rest = Augmentation(dict(nuisance))
+    fixed: set = set()
+    for o in others:
+        eff = REGISTRY[o['effect']]
+        rest = eff.augment(rest, o['params'])
+        fixed |= {p.name for p in eff.parameters}
+    if ctx is not None:
+        free = [k for k in NUISANCE if k not in fixed]
+        base = rest.without(free)
+        nuis, _j = calibrate_nuisance(ctx, base.with_, {k: v for k, v in rest.overrides.items()
+                                                         if k in free},
+                                      max_nfev=NUISANCE_MAX_NFEV, exclude=fixed)
+        rest = base.with_(nuis)
+    return score(rest)
 
 
 __all__ = ['Diagnosis', 'diagnose', 'load_thresholds', 'store_thresholds', 'block_bootstrap',

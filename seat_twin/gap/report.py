@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from seat_twin.gap.diagnose import PARTIAL_BELOW
 from seat_twin.jsonio import dumps
 
 
@@ -33,10 +34,19 @@ def summary(d) -> str:
         names = ' + '.join(d.culprits)
         L.append(f"VERDICT: effect -> {names}; together they explain {d.explained:.0%} of the "
                  f"excess held-out gap")
+        if len(d.steps) > 1:
+            L.append('  held-out gap the final model loses without each (drop-one, nuisance '
+                     're-fitted): ' + ', '.join(f"{s['effect']} +{s['heldout_contribution']:.4f}"
+                                                for s in d.steps))
         if d.partial:
-            L.append(f"  PARTIAL: the gap left ({d.steps[-1]['heldout_gap_after']:.4f}) is "
-                     f"still above what noise explains ({thr['j_none']:.4f}); something outside "
-                     f"the library remains (see WHERE)")
+            why = []
+            if d.explained < PARTIAL_BELOW:
+                why.append(f'they explain only {d.explained:.0%} (< {PARTIAL_BELOW:.0%})')
+            if d.steps[-1]['heldout_gap_after'] > thr['j_none']:
+                why.append(f"the gap left ({d.steps[-1]['heldout_gap_after']:.4f}) is above "
+                           f"what noise explains ({thr['j_none']:.4f})")
+            L.append('  PARTIAL: ' + '; '.join(why) + '; something outside the library '
+                     'may remain (see WHERE)')
     elif d.verdict == 'none':
         L.append(f"VERDICT: none - the re-calibrated twin explains the data within noise "
                  f"(held-out gap {d.heldout_j0:.4f} <= {thr['j_none']:.4f}, no candidate "
