@@ -167,7 +167,10 @@ def write_report(d, record, out_dir: str | Path) -> list[Path]:
         ax[1].semilogx(f, [x['mag_error_db'] for x in ch], 'o-', label=c)
         ax[2].semilogx(f, [x['phase_error_deg'] for x in ch], 'o-', label=c)
     ax[0].set_ylabel('band share of NMSE')
-    ax[0].set_yscale('log')
+    if any(b['channels'][c]['nmse_contribution'] > 0 for b in bands for c in b['channels']):
+        ax[0].set_yscale('log')
+    else:   # the twin reproduces the record in every band: nothing to draw on a log axis
+        ax[0].text(0.5, 0.5, 'no gap in any band', transform=ax[0].transAxes, ha='center')
     ax[1].set_ylabel('|H_meas/H_twin| [dB]')
     ax[2].set_ylabel('phase error [deg]')
     ax[2].set_xlabel('one-third-octave band centre [Hz]')
