@@ -41,8 +41,11 @@ BLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.VOLATILE)
 #: the twin's block topic: transient_local, so a subscriber matched a little after the first
-#: blocks (start-up under load) still receives them from the writer's history
-TWIN_BLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500,
+#: blocks (start-up under load) still receives them from the writer's history. 250 blocks =
+#: 5 s of 20-sample blocks at 1 kHz (12.5 s of the 50-sample blocks of per-sample input): a
+#: reader may stall that long without loss; each block kept costs the writer several kB
+#: (500 made the twin's RSS grow 5.75 MiB in the 10-minute soak)
+TWIN_BLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=250,
                             reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
 #: low-rate results (Float64 values, diagnostics)

@@ -21,7 +21,7 @@ Publishes (every output sample carries the stamp of its excitation sample)
     (geometry_msgs/WrenchStamped, ``force.x`` N of the seat pan / backrest on the body).
     Per-sample topics exist for outside consumers and are switched off with
     ``publish_samples: false`` (6 messages per sample).
-    ``twin/block`` (Float64MultiArray, block format, reliable + transient_local depth 500 so
+    ``twin/block`` (Float64MultiArray, block format, reliable + transient_local depth 250 so
     a subscriber matched late at start-up still gets the first blocks) with channels
     :data:`BLOCK_CHANNELS`
     for the graph's own nodes (``seat``, ``constraints``, recorder): one message per input block,
