@@ -165,6 +165,7 @@ class Diagnosis:
     rejected: dict | None = None        # the best candidate of the last step, which failed
     explained: float = 0.0              # share of the excess gap the attributed effects explain
     partial: bool = False
+    partial_reasons: list[str] = field(default_factory=list)   # why ``partial``, in words
     noise_floor: float = 0.0            # part of J0 that sensor noise explains
     rankings: list[list[dict]] = field(default_factory=list, repr=False)
     fits: dict = field(default_factory=dict, repr=False)      # effect -> Fit (first step)
@@ -190,6 +191,7 @@ class Diagnosis:
                            if k in s}   # the drop-one keys: with two or more effects
                           for s in self.steps],
                 'explained': self.explained, 'partial': self.partial,
+                'partial_reasons': self.partial_reasons,
                 'heldout_gap_noise_floor': self.noise_floor,
                 'partial_explanation': (self.culprits if self.verdict == 'unexplained'
                                         else []),
@@ -539,19 +541,8 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     # the part of the held-out gap that sensor noise explains, from the final model's
     # residual spectrum: what is left above it is the gap to explain
     j_floor = W.noise_floor({c: meas_h[c] - final[c][hold] for c in names}, scales, fs)
-    excess = j0 - j_floor
-    explained = (j0 - j_cur) / excess if (steps and excess > 0) else 0.0
-    verdict, culprit, partial = 'none', None, False
-    if steps:
-        if explained >= EXPLAINED_MIN:
-            verdict = 'effect'
-            partial = explained < PARTIAL_BELOW or j_cur > thr['j_none']
-        else:
-            verdict = 'unexplained'
-    elif j0 > thr['j_none'] or (j_floor > 0 and j0 > thr.get('r_none', math.inf) * j_floor):
-        # the gap is above what noise explains: absolutely (j_none), or relative to this
-        # record's own noise floor (r_none, calibrated on drift-only trials)
-        verdict = 'unexplained'
+    verdict, explained, partial_reasons = decide_verdict(j0, j_cur, j_floor, bool(steps), thr)
+    culprit = None
     if bar is not None:
         bar.close()
     timing['total'] = time.perf_counter() - t_start
@@ -563,11 +554,62 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         record={'source': record.source, 'fs_hz': fs, 'duration_s': record.duration_s,
                 'channels': names, 'floor_z': record.floor_z is not None,
                 'train_s': split / fs, 'heldout_s': n_hold / fs, 'fit_fs_hz': ctx.fs_hz},
-        steps=steps, rejected=rejected, explained=float(explained), partial=partial,
+        steps=steps, rejected=rejected, explained=float(explained),
+        partial=bool(partial_reasons), partial_reasons=partial_reasons,
         rankings=rankings, fits=first_fits, predictions=preds, split=split)
     if verdict == 'effect':
         d.culprit = steps[0]['effect']
     return d
+
+
+def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
+                   thr: dict) -> tuple[str, float, list[str]]:
+    """Verdict of a diagnosis from its held-out gaps (module docstring, item 6).
+
+    Parameters
+    ----------
+    j0 : float
+        Held-out gap of the re-calibrated baseline.
+    j_final : float
+        Held-out gap of the model with every attributed effect (``j0`` when none).
+    j_floor : float
+        Part of the held-out gap that sensor noise explains (final model's residual).
+    attributed : bool
+        At least one effect passed the tests.
+    thr : dict
+        Thresholds (``j_none``; ``r_none`` when calibrated).
+
+    Returns
+    -------
+    verdict : str
+        ``effect``, ``unexplained`` or ``none``.
+    explained : float
+        (J₀ − J_final) / (J₀ − j_floor), 0 when nothing is attributed.
+    partial_reasons : list of str
+        Why an ``effect`` verdict is partial (empty: it is not).
+    """
+    r_none = thr.get('r_none', math.inf)
+    excess = j0 - j_floor
+    explained = (j0 - j_final) / excess if (attributed and excess > 0) else 0.0
+    reasons: list[str] = []
+    if attributed:
+        if explained < EXPLAINED_MIN:
+            return 'unexplained', float(explained), reasons
+        # something outside the library may remain: too little explained, or a gap left
+        # above what noise explains. (Also flagging a gap left above r_none x the noise
+        # floor was tried: a right friction attribution on a drifted rig leaves 1.94 x, so
+        # it flagged right answers; r_none is calibrated on baselines, not on attributions.)
+        if explained < PARTIAL_BELOW:
+            reasons.append(f'they explain only {explained:.0%} (< {PARTIAL_BELOW:.0%})')
+        if j_final > thr['j_none']:
+            reasons.append(f"the gap left ({j_final:.4f}) is above what noise explains "
+                           f"({thr['j_none']:.4f})")
+        return 'effect', float(explained), reasons
+    if j0 > thr['j_none'] or (j_floor > 0 and j0 > r_none * j_floor):
+        # the gap is above what noise explains: absolutely (j_none), or relative to this
+        # record's own noise floor (r_none, calibrated on drift-only trials)
+        return 'unexplained', 0.0, reasons
+    return 'none', 0.0, reasons
 
 
 def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:

@@ -30,6 +30,7 @@ from seat_twin.gap.model import Augmentation, apply_output, simulate_channels
 from seat_twin.model.params import PARAMETERS, TwinParams
 
 FIT_FS_MAX_HZ = 250.0   # fitting rate ceiling [Hz] (records are decimated to ≤ this)
+RATE_TOLERANCE = 1e-4   # a rate within this relative distance of k × FIT_FS_MAX_HZ counts as it
 FIT_MAX_S = 90.0        # at most this much training record is simulated per evaluation [s]
 FIT_CHUNK_S = 30.0      # chunk length when the training part is longer than FIT_MAX_S [s]
 WARMUP_S = 3.0          # discarded start of every chunk (the twin starts at rest) [s]
@@ -163,7 +164,7 @@ def build_context(nominal: TwinParams, train, scales: dict) -> FitContext:
     """
     from scipy import signal
 
-    q = max(1, int(math.floor(train.fs_hz / FIT_FS_MAX_HZ + 1e-9)))
+    q = decimation_factor(train.fs_hz)
     fs = train.fs_hz / q
 
     def dec(v):
@@ -185,6 +186,17 @@ def build_context(nominal: TwinParams, train, scales: dict) -> FitContext:
     chunks = [Chunk(fx[a:b], None if fz is None else fz[a:b],
                     {c: v[a:b] for c, v in meas.items()}, warm) for a, b in bounds]
     return FitContext(nominal, list(train.channels), scales, fs, chunks, fz is not None)
+
+
+def decimation_factor(fs_hz: float) -> int:
+    """Integer factor that brings a record at ``fs_hz`` [Hz] to ≤ :data:`FIT_FS_MAX_HZ`.
+
+    A rate estimated from jittered stamps lands a few ppm either side of its nominal value
+    (499.99998 or 500.0000068 Hz for a 500 Hz DAQ); within :data:`RATE_TOLERANCE` of a
+    multiple of the ceiling it is taken as that multiple, so the same rig is always fitted
+    at the same rate.
+    """
+    return max(1, int(math.floor(fs_hz / FIT_FS_MAX_HZ * (1.0 + RATE_TOLERANCE))))
 
 
 def fit_scalar(ctx: FitContext, make: Callable[[float], Augmentation], grid, lo: float,
@@ -554,4 +566,5 @@ def values_of(aug: Augmentation, names) -> dict[str, Any]:
 
 __all__ = ['FitContext', 'Chunk', 'build_context', 'fit_scalar', 'clip', 'NUISANCE', 'MASSES',
            'active_nuisance', 'calibrate_nuisance', 'Param', 'Fit', 'Effect',
-           'refit_jointly', 'values_of', 'FIT_FS_MAX_HZ', 'FIT_MAX_S', 'WARMUP_S']
+           'refit_jointly', 'values_of', 'decimation_factor', 'FIT_FS_MAX_HZ', 'FIT_MAX_S',
+           'WARMUP_S', 'RATE_TOLERANCE']

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 
-from seat_twin.gap.diagnose import PARTIAL_BELOW
 from seat_twin.jsonio import dumps
 
 
@@ -39,14 +38,8 @@ def summary(d) -> str:
                      're-fitted): ' + ', '.join(f"{s['effect']} +{s['heldout_contribution']:.4f}"
                                                 for s in d.steps))
         if d.partial:
-            why = []
-            if d.explained < PARTIAL_BELOW:
-                why.append(f'they explain only {d.explained:.0%} (< {PARTIAL_BELOW:.0%})')
-            if d.steps[-1]['heldout_gap_after'] > thr['j_none']:
-                why.append(f"the gap left ({d.steps[-1]['heldout_gap_after']:.4f}) is above "
-                           f"what noise explains ({thr['j_none']:.4f})")
-            L.append('  PARTIAL: ' + '; '.join(why) + '; something outside the library '
-                     'may remain (see WHERE)')
+            L.append('  PARTIAL: ' + '; '.join(d.partial_reasons)
+                     + '; something outside the library may remain (see WHERE)')
     elif d.verdict == 'none':
         L.append(f"VERDICT: none - the re-calibrated twin explains the data within noise "
                  f"(held-out gap {d.heldout_j0:.4f} <= {thr['j_none']:.4f}, no candidate "

@@ -1,0 +1,52 @@
+"""The verdict rule of the gap diagnosis on hand-computed held-out gaps.
+
+explained = (J0 - J_final) / (J0 - j_floor); thresholds as shipped in spirit (j_none 0.038,
+r_none 1.73). Every expected value below is worked out by hand in the comment beside it.
+"""
+import pytest
+
+from seat_twin.gap.diagnose import decide_verdict
+
+THR = {'j_none': 0.038, 'r_none': 1.73}
+
+
+def test_an_effect_that_leaves_only_noise_is_not_partial():
+    # explained = 0.097 / 0.098 = 0.98980; gap left 1.5 x the floor (< 1.73)
+    v, ex, why = decide_verdict(0.1, 0.003, 0.002, True, THR)
+    assert (v, why) == ('effect', [])
+    assert ex == pytest.approx(0.097 / 0.098, rel=1e-12)
+
+
+def test_a_gap_left_within_noise_terms_is_not_partial_whatever_its_ratio_to_the_floor():
+    # explained = 0.096 / 0.098 = 0.97959 (> 80 %), gap left 0.004 < j_none: not partial,
+    # although it is 2.0 x the floor (a right attribution on a drifted rig can leave that)
+    v, ex, why = decide_verdict(0.1, 0.004, 0.002, True, THR)
+    assert (v, why) == ('effect', []) and ex == pytest.approx(0.96 / 0.98, rel=1e-12)
+
+
+def test_too_little_explained_is_partial_for_both_reasons_or_unexplained():
+    # explained = 0.07 / 0.098 = 0.714 (< 80 %); gap left 0.03 < j_none
+    v, ex, why = decide_verdict(0.1, 0.03, 0.002, True, THR)
+    assert v == 'effect' and ex == pytest.approx(0.07 / 0.098) and len(why) == 1
+    assert '71%' in why[0]
+    # explained = 0.04 / 0.098 = 0.408 (< 50 %): the effects are a partial explanation only
+    v, ex, why = decide_verdict(0.1, 0.06, 0.002, True, THR)
+    assert v == 'unexplained' and ex == pytest.approx(0.04 / 0.098)
+
+
+def test_a_gap_left_above_j_none_is_partial_even_when_well_explained():
+    # explained = 0.36 / 0.38 = 0.947; gap left 0.04 > j_none 0.038
+    v, _ex, why = decide_verdict(0.4, 0.04, 0.02, True, THR)
+    assert v == 'effect' and len(why) == 1 and '0.0400' in why[0]
+
+
+def test_without_an_attributed_effect_the_gap_decides_none_or_unexplained():
+    assert decide_verdict(0.003, 0.003, 0.002, False, THR)[0] == 'none'          # 1.5 x
+    assert decide_verdict(0.004, 0.004, 0.002, False, THR)[0] == 'unexplained'   # 2.0 x
+    assert decide_verdict(0.05, 0.05, 0.04, False, THR)[0] == 'unexplained'      # > j_none
+    assert decide_verdict(0.004, 0.004, 0.0, False, THR)[0] == 'none'            # no floor
+
+
+def test_a_thresholds_file_without_r_none_uses_j_none_only():
+    thr = {'j_none': 0.038}
+    assert decide_verdict(0.004, 0.004, 0.002, False, thr)[0] == 'none'
