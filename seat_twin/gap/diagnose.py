@@ -174,8 +174,14 @@ class Diagnosis:
 
     @property
     def culprits(self) -> list[str]:
-        """Attributed effects, in the order found."""
-        return [s['effect'] for s in self.steps]
+        """Attributed effects, dominant first.
+
+        Ordered by ``effect_size`` (each effect's own size in the final model, see
+        :func:`effect_sizes`), ties in the order found; ``steps`` keep the order found.
+        """
+        order = sorted(range(len(self.steps)),
+                       key=lambda i: -self.steps[i].get('effect_size', 0.0))
+        return [self.steps[i]['effect'] for i in order]
 
     def to_json(self) -> dict:
         """Return the JSON object of the diagnosis (keys documented in ``docs/gap.md``)."""
@@ -187,7 +193,7 @@ class Diagnosis:
                                              'heldout_gap_after', 'reduction', 'confidence',
                                              'p_improves', 'heldout_gap_drift_refit',
                                              'heldout_gap_without',
-                                             'heldout_contribution')
+                                             'heldout_contribution', 'effect_size')
                            if k in s}   # the drop-one keys: with two or more effects
                           for s in self.steps],
                 'explained': self.explained, 'partial': self.partial,
@@ -510,6 +516,13 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
                 lambda aug: float(_sq(meas_h, pred(aug), hold, scales).mean()))
             s['heldout_gap_without'] = j_without
             s['heldout_contribution'] = j_without - j_cur
+        # dominant first: each effect's own size in the final model, the mean-square change
+        # of the predicted channels (about their means, / s_c², mean over channels, whole
+        # record) when it alone is removed with every other value kept — how much of the
+        # rig's response it accounts for, not how much re-calibration could absorb of it
+        sizes = effect_sizes(steps, final_nuis, pred, names, scales)
+        for s, size in zip(steps, sizes, strict=True):
+            s['effect_size'] = size
     timing['fit'] = time.perf_counter() - t_fit
     timing['fit_simulations'] = ctx.n_evals
     timing['steps'] = len(rankings)
@@ -558,7 +571,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         partial=bool(partial_reasons), partial_reasons=partial_reasons,
         rankings=rankings, fits=first_fits, predictions=preds, split=split)
     if verdict == 'effect':
-        d.culprit = steps[0]['effect']
+        d.culprit = d.culprits[0]
     return d
 
 
@@ -612,6 +625,49 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
     return 'none', 0.0, reasons
 
 
+def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
+                 scales: dict) -> list[float]:
+    """Each attributed effect's own size in the final model.
+
+    The final model is the twin with ``nuisance`` and every step's effect at its fitted
+    parameters; the size of effect i is the normalised mean-square change of the predicted
+    channels when effect i alone is removed (every other value kept):
+    mean over channels of var(y_final,c − y_without_i,c) / s_c², over the whole record.
+    This is the validation's definition of the dominant effect (its clean gap) applied to the
+    identified model.
+
+    Parameters
+    ----------
+    steps : list of dict
+        Attributed steps (``effect``, ``params``), in the order found.
+    nuisance : dict
+        Nuisance values of the final model (flat names).
+    pred : callable
+        Augmentation -> predicted channels (dict of arrays).
+    names : list of str
+        Channels scored.
+    scales : dict
+        Channel normalisations s_c.
+
+    Returns
+    -------
+    list of float
+        One size per step [1].
+    """
+    def model(kept):
+        aug = Augmentation(dict(nuisance))
+        for o in kept:
+            aug = REGISTRY[o['effect']].augment(aug, o['params'])
+        return pred(aug)
+    full = model(steps)
+    sizes = []
+    for i in range(len(steps)):
+        without = model([o for j, o in enumerate(steps) if j != i])
+        sizes.append(float(np.mean([np.var(full[c] - without[c]) / scales[c] ** 2
+                                    for c in names])))
+    return sizes
+
+
 def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
     """Held-out gap of the final model without one of its attributed effects.
 
@@ -648,5 +704,5 @@ def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
     return score(rest)
 
 
-__all__ = ['Diagnosis', 'diagnose', 'load_thresholds', 'store_thresholds', 'block_bootstrap',
-           'THRESHOLDS_FILE', 'MAX_EFFECTS']
+__all__ = ['Diagnosis', 'diagnose', 'decide_verdict', 'effect_sizes', 'load_thresholds',
+           'store_thresholds', 'block_bootstrap', 'THRESHOLDS_FILE', 'MAX_EFFECTS']

@@ -34,6 +34,10 @@ def summary(d) -> str:
         L.append(f"VERDICT: effect -> {names}; together they explain {d.explained:.0%} of the "
                  f"excess held-out gap")
         if len(d.steps) > 1:
+            L.append('  dominant first, by each effect\'s own size in the final model (mean-'
+                     'square change of the predicted channels without it): '
+                     + ', '.join(f"{s['effect']} {s['effect_size']:.4f}" for s in d.steps)
+                     + '; found in the order ' + ', '.join(s['effect'] for s in d.steps))
             L.append('  held-out gap the final model loses without each (drop-one, nuisance '
                      're-fitted): ' + ', '.join(f"{s['effect']} +{s['heldout_contribution']:.4f}"
                                                 for s in d.steps))
