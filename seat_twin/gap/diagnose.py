@@ -625,6 +625,14 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
     return 'none', 0.0, reasons
 
 
+def _with_effects(nuisance: dict, steps: list[dict]) -> Augmentation:
+    """Return the twin with ``nuisance`` values and the effects of ``steps`` added."""
+    aug = Augmentation(dict(nuisance))
+    for o in steps:
+        aug = REGISTRY[o['effect']].augment(aug, o['params'])
+    return aug
+
+
 def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
                  scales: dict) -> list[float]:
     """Each attributed effect's own size in the final model.
@@ -654,15 +662,10 @@ def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
     list of float
         One size per step [1].
     """
-    def model(kept):
-        aug = Augmentation(dict(nuisance))
-        for o in kept:
-            aug = REGISTRY[o['effect']].augment(aug, o['params'])
-        return pred(aug)
-    full = model(steps)
+    full = pred(_with_effects(nuisance, steps))
     sizes = []
     for i in range(len(steps)):
-        without = model([o for j, o in enumerate(steps) if j != i])
+        without = pred(_with_effects(nuisance, [o for j, o in enumerate(steps) if j != i]))
         sizes.append(float(np.mean([np.var(full[c] - without[c]) / scales[c] ** 2
                                     for c in names])))
     return sizes
@@ -688,12 +691,8 @@ def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
     -------
     float
     """
-    rest = Augmentation(dict(nuisance))
-    fixed: set = set()
-    for o in others:
-        eff = REGISTRY[o['effect']]
-        rest = eff.augment(rest, o['params'])
-        fixed |= {p.name for p in eff.parameters}
+    rest = _with_effects(nuisance, others)
+    fixed = {p.name for o in others for p in REGISTRY[o['effect']].parameters}
     if ctx is not None:
         free = [k for k in NUISANCE if k not in fixed]
         base = rest.without(free)
