@@ -478,3 +478,32 @@ def test_two_graphs_in_two_namespaces_do_not_cross(tmp_path):
         for key in ('SEAT1', 'SEAT2', 'SEAT_vdv'):
             assert r['res'][key] == pytest.approx(sim[key], rel=1e-13), (ns, key)
     assert runs['lab_a']['res']['SEAT1'] != runs['lab_b']['res']['SEAT1']
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM], ids=['SIGINT', 'SIGTERM'])
+def test_monitor_started_in_a_scripts_background_still_stops_on_ctrl_c(sig):
+    """A background job of a non-interactive shell inherits SIGINT *ignored* (POSIX).
+
+    ``monitor`` installs its stop signals itself (as the launcher does), so Ctrl-C and
+    SIGTERM end it cleanly (exit 0) instead of leaving it running until ``--duration``.
+    """
+    import select
+
+    p = subprocess.Popen([sys.executable, '-m', 'seat_twin.cli.main', 'monitor', '--json',
+                          '--period', '0.2', '--duration', '120'],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT,
+                         start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN))
+    try:
+        ready, _, _ = select.select([p.stdout], [], [], 60)
+        assert ready and p.stdout.readline().startswith('{'), 'monitor printed no view'
+        p.send_signal(sig)
+        try:
+            _out, err = p.communicate(timeout=30)
+        except subprocess.TimeoutExpired:
+            pytest.fail(f'monitor did not stop on {sig.name} (SIGINT inherited ignored)')
+        assert p.returncode == 0, err
+    finally:
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGKILL)
+            p.communicate()

@@ -262,7 +262,10 @@ def run(args) -> int:
     from seat_twin.cli._common import print_json
     from seat_twin.launch.launcher import normalise_namespace
     from seat_twin.launch.monitor import DiagnosticsWatcher
+    from seat_twin.launch.signals import install_stop_signals, restore_signals
 
+    # Ctrl-C / SIGTERM end it, also when it runs in the background of a script
+    old_handlers = install_stop_signals()
     watcher = DiagnosticsWatcher(normalise_namespace(args.namespace))
     statuses, levels, messages = watcher.statuses, watcher.levels, watcher.messages
     tty = sys.stdout.isatty() and not args.json
@@ -316,4 +319,5 @@ def run(args) -> int:
         pass
     finally:
         watcher.close()
+        restore_signals(old_handlers)
     return code

@@ -60,6 +60,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from seat_twin.errors import SeatTwinError
+from seat_twin.launch.signals import install_stop_signals, restore_signals
 from seat_twin.model.params import load_twin_parameters, yaml_literal
 from seat_twin.model.stepper import check_integrable
 
@@ -731,10 +732,8 @@ class GraphLauncher:
         """Start the graph, run the data, stop it; return the result (see :meth:`_result`)."""
         t_start = self._t0
         interrupted = False
-        # Ctrl-C and SIGTERM both mean: stop the graph in order (SIGINT is installed explicitly:
-        # a launcher started in the background of a script inherits it ignored)
-        old_term = signal.signal(signal.SIGTERM, _raise_interrupt)
-        old_int = signal.signal(signal.SIGINT, signal.default_int_handler)
+        # Ctrl-C and SIGTERM both mean: stop the graph in order
+        old_handlers = install_stop_signals()
         try:
             self.watcher = Watcher(self.ns)
             cmds = self.commands()
@@ -765,8 +764,7 @@ class GraphLauncher:
             if self.watcher is None:
                 raise
         finally:
-            signal.signal(signal.SIGTERM, old_term)
-            signal.signal(signal.SIGINT, old_int)
+            restore_signals(old_handlers)
             self.progress.end_line()
             try:
                 self.stop()
@@ -1037,10 +1035,6 @@ def _seat_keys(vals: dict) -> dict:
             'a8': g('a8'), 'a8_axis': vals.get('a8_axis', ''), 'exposure_s': g('exposure_s'),
             'exposure_source': vals.get('exposure_source', ''),
             'samples': int(vals.get('samples', 0) or 0)}
-
-
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
 
 
 def format_summary(res: dict) -> str:

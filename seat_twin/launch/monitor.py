@@ -36,6 +36,7 @@ class DiagnosticsWatcher:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.context import Context
         from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
         from std_msgs.msg import Bool
 
         from seat_twin.nodes._common import LATCHED_QOS, RESULT_QOS
@@ -49,7 +50,8 @@ class DiagnosticsWatcher:
         self._samples_in: str | None = None
         self.started = time.monotonic()
         self.ctx = Context()
-        rclpy.init(context=self.ctx)
+        # the tool using it decides how it stops (seat_twin.launch.signals), not rclpy
+        rclpy.init(context=self.ctx, signal_handler_options=SignalHandlerOptions.NO)
         self.node = rclpy.create_node(f'seat_twin_monitor_{os.getpid()}',
                                       namespace=namespace or '/', context=self.ctx)
         self.node.create_subscription(DiagnosticArray, 'diagnostics', self._on_diag, RESULT_QOS)
