@@ -266,8 +266,11 @@ def test_stopped_node_is_noticed_by_its_heartbeat(tmp_path):
     try:
         with Proc(launch_cmd('--bag', bag, '--json', '--log-dir', tmp_path / 'logs'),
                   timeout=150) as p:
-            lis.wait_for(lambda: lis.get('twin: input', 'samples_in', 0) > 500, 90,
-                         'data flowing', procs=[p])
+            # the seat node's own status (its pid) comes on its heartbeat, which may arrive
+            # after the twin's first statuses: wait for both
+            lis.wait_for(lambda: lis.get('twin: input', 'samples_in', 0) > 500
+                         and lis.get('node: /seat', 'pid') is not None, 90,
+                         'data flowing and the seat node heard', procs=[p])
             pid = int(lis.get('node: /seat', 'pid'))
             os.kill(pid, signal.SIGSTOP)
             lis.spin(8.0)                    # > hung_s (5 s) without a heartbeat
