@@ -24,7 +24,7 @@ def test_a_gap_left_within_noise_terms_is_not_partial_whatever_its_ratio_to_the_
     assert (v, why) == ('effect', []) and ex == pytest.approx(0.96 / 0.98, rel=1e-12)
 
 
-def test_too_little_explained_is_partial_for_both_reasons_or_unexplained():
+def test_too_little_explained_is_partial_or_unexplained():
     # explained = 0.07 / 0.098 = 0.714 (< 80 %); gap left 0.03 < j_none
     v, ex, why = decide_verdict(0.1, 0.03, 0.002, True, THR)
     assert v == 'effect' and ex == pytest.approx(0.07 / 0.098) and len(why) == 1

@@ -555,12 +555,11 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     # residual spectrum: what is left above it is the gap to explain
     j_floor = W.noise_floor({c: meas_h[c] - final[c][hold] for c in names}, scales, fs)
     verdict, explained, partial_reasons = decide_verdict(j0, j_cur, j_floor, bool(steps), thr)
-    culprit = None
     if bar is not None:
         bar.close()
     timing['total'] = time.perf_counter() - t_start
     d = Diagnosis(
-        verdict=verdict, culprit=culprit, ranking=ranking, where=where, evidence=ev,
+        verdict=verdict, culprit=None, ranking=ranking, where=where, evidence=ev,
         subsystem=subsystem, heldout_j0=j0, heldout_j_uncalibrated=j_uncal,
         recalibrated=recal, thresholds=thr, timing_s=timing,
         noise_floor=j_floor,
