@@ -17,7 +17,10 @@ channel's rms, white, plus an absolute floor; 2 % on the floor channels); and, w
 ``imperfections``, the faults of a real acquisition: stamp jitter, DC offsets, 16-bit
 quantisation, an anti-alias filter's phase on one channel and one or two channels missing.
 An effect whose clean outputs differ from the effect-free rig's by less than
-:data:`MIN_EFFECT_J` (mean NMSE) is redrawn: below that it is invisible under the noise.
+:data:`MIN_EFFECT_J` (mean NMSE of the differences about their means: every channel carries
+an unknown DC offset) is redrawn: below that it is invisible under the noise. What is left of
+it once the rig's nuisance values are re-tuned to it (:func:`absorbed_gap`) is recorded
+beside, for information.
 """
 
 from __future__ import annotations
@@ -41,6 +44,10 @@ FLOOR_NOISE_FRACTION = 0.02
 ABS_NOISE = {'seat_frame_accel': 0.003, 'seat_accel': 0.003, 'backrest_accel': 0.003,
              'travel': 2e-5, 'seat_pan_force': 0.3, 'backrest_force': 0.3}
 MIN_EFFECT_J = 0.006
+#: the ranges within which a rig's values may simply be wrong (drift, not an effect):
+#: |log multiplier| of a stiffness or damping and of a mass, about the configured value
+DRIFT_BOUND = 0.6
+MASS_BOUND = 0.15
 #: out-of-library effect families (truth only; the diagnoser's library has none of them)
 OUT_OF_LIBRARY = ('spring_dead_band', 'hardening_spring', 'stiction', 'intermittent_backrest',
                   'saturating_damper')
@@ -288,12 +295,91 @@ def truth_outputs(nominal: TwinParams, spec: dict, ax: np.ndarray, az: np.ndarra
 
 
 def _clean_gap(y: dict, y0: dict) -> float:
+    """Mean NMSE between two sets of clean channels, each difference taken about its mean.
+
+    About the mean because every recorded channel carries an unknown DC offset
+    (:func:`_imperfections`): a change of a channel's mean is not visible in a record.
+    """
     js = []
     for c in y:
         s = max(float(np.std(y0[c])), float(np.std(y[c])))
         if s > 0:
-            js.append(float(np.mean((y[c] - y0[c]) ** 2)) / s ** 2)
+            d = y[c] - y0[c]
+            js.append(float(np.var(d)) / s ** 2)
     return float(np.mean(js)) if js else 0.0
+
+
+class _Absorbed(Exception):
+    """Raised inside the nuisance refit once the gap is below :data:`MIN_EFFECT_J`."""
+
+
+def absorbed_gap(nominal_cfg: TwinParams, drifted: TwinParams, model: dict, y: dict,
+                 ax: np.ndarray, az: np.ndarray, fs_hz: float, channels: list[str],
+                 max_nfev: int = 6) -> float:
+    """Return the clean gap left of ``y`` once ``model``'s nuisance values are re-tuned to it.
+
+    The rig's values are re-tuned to reproduce ``y`` as well as they can.
+
+    What a rig may simply have wrong — log-multipliers of :data:`RANDOMISED` within
+    ±:data:`DRIFT_BOUND` (×0.55–×1.8) and of :data:`MASSES` within ±:data:`MASS_BOUND` of the
+    configured values, the ranges within which drift is not an effect — is fitted to the
+    clean outputs ``y`` by ``scipy.optimize.least_squares`` (trf, bounds, no prior), starting
+    from the drifted rig. An effect that such a re-tuning reproduces to within
+    :data:`MIN_EFFECT_J` cannot be told from drift on any record, so it is not identifiable;
+    the fit stops as soon as it gets there.
+
+    Parameters
+    ----------
+    nominal_cfg, drifted : TwinParams
+        The configured twin (centre of the ranges) and the rig's drifted values (start).
+    model : dict
+        Truth spec of the model that is re-tuned (``{}``: no effect; with two effects, the
+        other one).
+    y : dict
+        Clean channels to reproduce (channel -> array).
+    ax, az : numpy.ndarray
+        Clean floor acceleration [m/s²].
+
+    Returns
+    -------
+    float
+        The centred mean NMSE left (:func:`_clean_gap`); below :data:`MIN_EFFECT_J` when the
+        refit stopped early there.
+    """
+    from scipy import optimize
+
+    y_start = truth_outputs(drifted, model, ax, az, fs_hz, channels)
+    chans = [c for c in channels if max(np.std(y[c]), np.std(y_start[c])) > 0]
+    if not chans:
+        return 0.0
+    scale = {c: max(float(np.std(y[c])), float(np.std(y_start[c])))
+             * math.sqrt(len(chans) * y[c].size) for c in chans}
+    names = [n for n in RANDOMISED + MASSES if getattr(nominal_cfg, n.replace('.', '_')) > 0]
+    cfg = np.array([getattr(nominal_cfg, n.replace('.', '_')) for n in names], dtype=float)
+    u0 = np.log(np.array([getattr(drifted, n.replace('.', '_')) for n in names]) / cfg)
+    bound = np.array([MASS_BOUND if n in MASSES else DRIFT_BOUND for n in names])
+    u0 = np.clip(u0, -bound + 1e-9, bound - 1e-9)
+    best = [math.inf]
+
+    def residual(u):
+        p = nominal_cfg.replace(**{n: float(v) for n, v in zip(names, cfg * np.exp(u),
+                                                                 strict=True)})
+        ym = truth_outputs(p, model, ax, az, fs_hz, chans)
+        r = np.concatenate([(d - d.mean()) / scale[c]
+                            for c in chans for d in (y[c] - ym[c],)])
+        j = float(r @ r)
+        best[0] = min(best[0], j)
+        if j < MIN_EFFECT_J:
+            raise _Absorbed
+        return r
+    try:
+        residual(u0)
+        optimize.least_squares(residual, u0, bounds=(-bound, bound), method='trf',
+                               diff_step=0.01, x_scale=0.1, max_nfev=max_nfev, ftol=1e-3,
+                               xtol=1e-3)
+    except _Absorbed:
+        pass
+    return best[0]
 
 
 def _imperfections(rng: np.random.Generator, y: dict, fx: np.ndarray, fz: np.ndarray,
@@ -404,6 +490,8 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
         names = [str(x) for x in rng.choice(TRUTH_EFFECTS, size=n_effects, replace=False)]
     fs = fs_hz or (FS_HZ if rng.random() < 0.5 else FS_HZ / 2)
     gaps: dict = {}
+    left: dict = {}
+    tests: dict = {}
     spec: dict = {}
     for _attempt in range(12):
         ax, az, info = excitation(rng, duration_s)
@@ -425,16 +513,21 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
                 continue   # an invalid combination (e.g. whole back contact + hands)
             jc = _clean_gap(y, y0)
             gaps = {}
+            # each effect must be visible alone and on top of the others
+            tests = {}
             if len(specs) > 1:
                 for e, sp in zip(names, specs, strict=True):
                     alone = truth_outputs(nominal, sp, ax, az, fs, channels)
-                    # visible alone and on top of the others
                     others = combine([x for x in specs if x is not sp])
                     gaps[e] = min(_clean_gap(alone, y0),
                                   _clean_gap(y, truth_outputs(nominal, others, ax, az, fs,
                                                               channels)))
+                    tests[e] = [({}, alone), (others, y)]
             elif names:
                 gaps[names[0]] = jc
+                tests[names[0]] = [({}, y)]
+            elif out_of_library is not None:
+                tests['ool:' + out_of_library] = [({}, y)]
             if not names and out_of_library is None:
                 ok = True
             elif out_of_library is not None:
@@ -445,6 +538,12 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
                 break
         if ok:
             break
+    # for information, not for the draw: what is left of each effect once the rig's
+    # nuisance values are re-tuned to it (absorbed_gap); below MIN_EFFECT_J no record can
+    # tell it from drift
+    for e, pairs in tests.items():
+        left[e] = min(absorbed_gap(nominal_cfg, nominal, model, target, ax, az, fs, channels)
+                      for model, target in pairs)
     noisy = {}
     for c, v in y.items():
         sd = NOISE_FRACTION * float(np.std(v)) + ABS_NOISE[c]
@@ -461,7 +560,7 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
     label = ('ool:' + out_of_library) if out_of_library else (ordered[0] if ordered else 'none')
     info.update({'clean_gap': jc if (names or out_of_library) else 0.0, 'fs_hz': fs,
                  'multipliers': multipliers, 'effects': ordered, 'effect_gaps': gaps,
-                 'channels': channels, 'visible': bool(ok),
+                 'channels': channels, 'visible': bool(ok), 'gaps_after_retuning': left,
                  'clean_nuisance_gap': _clean_gap(y0, truth_outputs(nominal_cfg, {}, ax, az, fs,
                                                                      channels))
                  if multipliers else 0.0})

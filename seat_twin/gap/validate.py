@@ -94,6 +94,7 @@ def run_trial(task: dict, pool=None) -> dict:
         'index': task['index'], 'truth': trial.effect, 'truth_effects': truth_effects,
         'truth_params': T.truth_label(trial.truth), 'effect_gaps': trial.info['effect_gaps'],
         'visible': trial.info['visible'], 'channels': trial.info['channels'],
+        'gaps_after_retuning': trial.info['gaps_after_retuning'],
         'imperfections': {k: v for k, v in trial.info.get('imperfections', {}).items()},
         'clean_gap': trial.info['clean_gap'], 'fs_hz': trial.info['fs_hz'],
         'multipliers': trial.info['multipliers'],
@@ -164,7 +165,11 @@ def summarise(results: list[dict]) -> dict:
         ``false_alarm_rate`` (none: an effect named), ``none_unexplained_rate``,
         ``ool_flagged_rate`` (``unexplained`` or a partial effect), ``ool_unexplained_rate``,
         ``median_heldout_reduction`` (effect trials: 1 − J_final/J₀ of the attributed
-        model), the confusion matrix of the first culprit, and the misses.
+        model), the confusion matrix of the first culprit, and the misses. For
+        information, not a target: ``culprit_accuracy_identifiable`` and
+        ``set_accuracy_identifiable``, the same scores on the trials whose every effect is
+        still visible (≥ ``MIN_EFFECT_J``) once the rig's nuisance values are re-tuned to it
+        (truth side, :func:`seat_twin.gap.truth.absorbed_gap`).
     """
     def kind(r):
         if r['truth'].startswith('ool:'):
@@ -180,6 +185,13 @@ def summarise(results: list[dict]) -> dict:
 
     def set_ok(r):
         return r['verdict'] == 'effect' and sorted(r['culprits']) == sorted(r['truth_effects'])
+    from seat_twin.gap.truth import MIN_EFFECT_J
+
+    def identifiable(r):   # every effect still visible once the rig's values are re-tuned
+        left = r.get('gaps_after_retuning') or {}
+        return bool(left) and min(left.values()) >= MIN_EFFECT_J
+    single_id = [r for r in single if identifiable(r)]
+    double_id = [r for r in double if identifiable(r)]
     rows = [r for r in results if kind(r) in ('single', 'double', 'none')]
     confusion: dict = {}
     for r in rows:
@@ -198,6 +210,10 @@ def summarise(results: list[dict]) -> dict:
         'single_set_accuracy': _rate(sum(map(set_ok, single)), len(single)),
         'set_accuracy': _rate(sum(map(set_ok, double)), len(double)),
         'first_culprit_accuracy': _rate(sum(map(first_ok, double)), len(double)),
+        'identifiable_single_trials': len(single_id),
+        'culprit_accuracy_identifiable': _rate(sum(map(first_ok, single_id)), len(single_id)),
+        'identifiable_double_trials': len(double_id),
+        'set_accuracy_identifiable': _rate(sum(map(set_ok, double_id)), len(double_id)),
         'false_alarms': sum(r['verdict'] == 'effect' for r in null),
         'false_alarm_rate': _rate(sum(r['verdict'] == 'effect' for r in null), len(null)),
         'none_unexplained_rate': _rate(sum(r['verdict'] == 'unexplained' for r in null),
@@ -213,7 +229,8 @@ def summarise(results: list[dict]) -> dict:
         'confusion': confusion,
         'misses': [{k: r[k] for k in ('index', 'truth', 'truth_effects', 'verdict', 'culprits',
                                       'partial', 'explained', 'top', 'top_reduction',
-                                      'top_p_improves', 'clean_gap', 'truth_params')}
+                                      'top_p_improves', 'clean_gap', 'gaps_after_retuning',
+                                      'truth_params')}
                    for r in misses],
     }
 
