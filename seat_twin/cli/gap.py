@@ -190,6 +190,9 @@ def _validation_text(s: dict) -> str:
         L.append(f"  out of library: unexplained or flagged partial "
                  f"{_pct(s['ool_flagged_rate'])} (target >= 80 %), unexplained "
                  f"{_pct(s['ool_unexplained_rate'])}")
+        L.append(f"    for information: flagged {_pct(s['ool_flagged_rate_identifiable'])} on "
+                 f"the {s['identifiable_ool_trials']} trials whose family re-tuning the rig's "
+                 f"values does not reproduce")
     if s['single_trials'] + s['double_trials']:
         L.append(f"  median held-out gap reduction (effect trials) "
                  f"{_pct(s['median_heldout_reduction'])} (target >= 80 %)")

@@ -166,10 +166,11 @@ def summarise(results: list[dict]) -> dict:
         ``ool_flagged_rate`` (``unexplained`` or a partial effect), ``ool_unexplained_rate``,
         ``median_heldout_reduction`` (effect trials: 1 − J_final/J₀ of the attributed
         model), the confusion matrix of the first culprit, and the misses. For
-        information, not a target: ``culprit_accuracy_identifiable`` and
-        ``set_accuracy_identifiable``, the same scores on the trials whose every effect is
-        still visible (≥ ``MIN_EFFECT_J``) once the rig's nuisance values are re-tuned to it
-        (truth side, :func:`seat_twin.gap.truth.absorbed_gap`).
+        information, not a target: ``culprit_accuracy_identifiable``,
+        ``set_accuracy_identifiable`` and ``ool_flagged_rate_identifiable``, the same scores
+        on the trials whose every effect is still visible (≥ ``MIN_EFFECT_J``) once the
+        rig's nuisance values are re-tuned to it (truth side,
+        :func:`seat_twin.gap.truth.absorbed_gap`).
     """
     def kind(r):
         if r['truth'].startswith('ool:'):
@@ -192,6 +193,7 @@ def summarise(results: list[dict]) -> dict:
         return bool(left) and min(left.values()) >= MIN_EFFECT_J
     single_id = [r for r in single if identifiable(r)]
     double_id = [r for r in double if identifiable(r)]
+    ool_id = [r for r in ool if identifiable(r)]
     rows = [r for r in results if kind(r) in ('single', 'double', 'none')]
     confusion: dict = {}
     for r in rows:
@@ -220,6 +222,9 @@ def summarise(results: list[dict]) -> dict:
                                        len(null)),
         'ool_flagged_rate': _rate(sum(r['verdict'] == 'unexplained' or r['partial']
                                       for r in ool), len(ool)),
+        'identifiable_ool_trials': len(ool_id),
+        'ool_flagged_rate_identifiable': _rate(sum(r['verdict'] == 'unexplained' or r['partial']
+                                                   for r in ool_id), len(ool_id)),
         'ool_unexplained_rate': _rate(sum(r['verdict'] == 'unexplained' for r in ool),
                                       len(ool)),
         'median_heldout_reduction': float(np.median(red)) if red else math.nan,
