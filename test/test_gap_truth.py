@@ -87,7 +87,15 @@ def test_identifiable_scores_count_only_effects_that_survive_re_tuning():
                    {'sensor_gain': hi, 'end_stop': hi}),
            _result(['sensor_gain', 'seat_mass'], ['sensor_gain'],
                    {'sensor_gain': hi, 'seat_mass': lo})]
-    s = summarise(res)
+    imitation = _result(['ool:stiction'], ['slide_friction'], {'ool:stiction': hi})
+    absorbed = _result(['ool:spring_dead_band'], ['slide_friction'],
+                       {'ool:spring_dead_band': lo})
+    absorbed['partial'] = True
+    for r in (imitation, absorbed):
+        r['truth'], r['truth_effects'] = r['truth_effects'][0], []
+    s = summarise(res + [imitation, absorbed])
+    assert (s['ool_trials'], s['ool_flagged_rate']) == (2, 0.5)
+    assert (s['identifiable_ool_trials'], s['ool_flagged_rate_identifiable']) == (1, 0.0)
     assert s['culprit_accuracy'] == pytest.approx(1 / 3)
     assert (s['identifiable_single_trials'], s['culprit_accuracy_identifiable']) == (2, 0.5)
     assert s['set_accuracy'] == pytest.approx(0.5)
