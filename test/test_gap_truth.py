@@ -100,3 +100,15 @@ def test_identifiable_scores_count_only_effects_that_survive_re_tuning():
     assert (s['identifiable_single_trials'], s['culprit_accuracy_identifiable']) == (2, 0.5)
     assert s['set_accuracy'] == pytest.approx(0.5)
     assert (s['identifiable_double_trials'], s['set_accuracy_identifiable']) == (1, 1.0)
+
+
+def test_a_validation_trial_records_what_re_tuning_leaves_of_its_effect():
+    kw = dict(duration_s=20.0, effect='sensor_delay', fs_hz=FS, randomise=0.1,
+              mass_uncertainty=0.05)
+    plain = T.make_trial(np.random.default_rng(4), TwinParams(), **kw)
+    trial = T.make_trial(np.random.default_rng(4), TwinParams(), retune=True, **kw)
+    assert plain.info['gaps_after_retuning'] == {}          # bag make rig: not asked for
+    assert trial.info['effect_gaps'] == plain.info['effect_gaps']   # the same draw
+    left = trial.info['gaps_after_retuning']['sensor_delay']
+    # re-tuning starts from the drifted rig, whose gap is the clean gap: it can only lower it
+    assert 0.0 <= left <= trial.info['effect_gaps']['sensor_delay'] + 1e-12

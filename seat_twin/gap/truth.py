@@ -420,7 +420,8 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
                channels: list[str] | None = None, fs_hz: float | None = None,
                randomise: float = 0.0, *, effects: list[str] | None = None,
                n_effects: int = 1, mass_uncertainty: float = 0.0,
-               out_of_library: str | None = None, imperfections: bool = False) -> Trial:
+               out_of_library: str | None = None, imperfections: bool = False,
+               retune: bool = False) -> Trial:
     """Draw one validation trial (module docstring).
 
     Parameters
@@ -452,6 +453,11 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
         effects.
     imperfections : bool
         Add the acquisition faults (module docstring).
+    retune : bool
+        Also record, in ``info['gaps_after_retuning']``, what is left of each effect once
+        the rig's nuisance values are re-tuned to it (:func:`absorbed_gap`; a few
+        simulations of the record per effect, so the validation asks for it and
+        ``bag make rig`` does not).
 
     Returns
     -------
@@ -541,7 +547,7 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
     # for information, not for the draw: what is left of each effect once the rig's
     # nuisance values are re-tuned to it (absorbed_gap); below MIN_EFFECT_J no record can
     # tell it from drift
-    for e, pairs in tests.items():
+    for e, pairs in (tests.items() if retune else ()):
         left[e] = min(absorbed_gap(nominal_cfg, nominal, model, target, ax, az, fs, channels)
                       for model, target in pairs)
     noisy = {}

@@ -71,7 +71,8 @@ def run_trial(task: dict, pool=None) -> dict:
                          effect=task.get('effect'), randomise=task['randomise'],
                          n_effects=task.get('n_effects', 1),
                          mass_uncertainty=task.get('mass_uncertainty', 0.0),
-                         out_of_library=task.get('out_of_library'), imperfections=True)
+                         out_of_library=task.get('out_of_library'), imperfections=True,
+                         retune=True)
     thr = task.get('thresholds') or load_thresholds(task['recalibrate'],
                                                     task.get('thresholds_file'))
     with tempfile.TemporaryDirectory(prefix='gap_trial_') as tmp:
