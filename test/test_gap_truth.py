@@ -10,7 +10,6 @@ import numpy as np
 import pytest
 
 from seat_twin.gap import truth as T
-from seat_twin.gap.validate import summarise
 from seat_twin.model.params import TwinParams
 
 FS = 250.0
@@ -68,38 +67,6 @@ def test_re_tuning_cannot_reach_beyond_the_drift_ranges():
     assert left >= T.MIN_EFFECT_J
     assert left <= T._clean_gap(y, T.truth_outputs(nominal, {}, ax, az, FS, ch)) + 1e-12
     assert T._clean_gap(y, edge) > T.MIN_EFFECT_J    # the edge itself does not reproduce it
-
-
-def _result(truth_effects, culprits, left):
-    return {'truth': truth_effects[0], 'truth_effects': truth_effects, 'verdict': 'effect',
-            'culprits': culprits, 'culprit': culprits[0], 'predicted': culprits[0],
-            'partial': False, 'explained': 1.0, 'top': culprits[0], 'top_reduction': 0.9,
-            'top_p_improves': 1.0, 'clean_gap': 0.05, 'truth_params': {}, 'index': 0,
-            'reduction_attributed': 0.9, 'diagnose_s': 1.0, 'gaps_after_retuning': left}
-
-
-def test_identifiable_scores_count_only_effects_that_survive_re_tuning():
-    lo, hi = T.MIN_EFFECT_J / 2, T.MIN_EFFECT_J * 2
-    res = [_result(['seat_mass'], ['seat_mass'], {'seat_mass': hi}),
-           _result(['end_stop'], ['slide_friction'], {'end_stop': hi}),
-           _result(['feet_on_footrest'], ['seat_mass'], {'feet_on_footrest': lo}),
-           _result(['sensor_gain', 'end_stop'], ['sensor_gain', 'end_stop'],
-                   {'sensor_gain': hi, 'end_stop': hi}),
-           _result(['sensor_gain', 'seat_mass'], ['sensor_gain'],
-                   {'sensor_gain': hi, 'seat_mass': lo})]
-    imitation = _result(['ool:stiction'], ['slide_friction'], {'ool:stiction': hi})
-    absorbed = _result(['ool:spring_dead_band'], ['slide_friction'],
-                       {'ool:spring_dead_band': lo})
-    absorbed['partial'] = True
-    for r in (imitation, absorbed):
-        r['truth'], r['truth_effects'] = r['truth_effects'][0], []
-    s = summarise(res + [imitation, absorbed])
-    assert (s['ool_trials'], s['ool_flagged_rate']) == (2, 0.5)
-    assert (s['identifiable_ool_trials'], s['ool_flagged_rate_identifiable']) == (1, 0.0)
-    assert s['culprit_accuracy'] == pytest.approx(1 / 3)
-    assert (s['identifiable_single_trials'], s['culprit_accuracy_identifiable']) == (2, 0.5)
-    assert s['set_accuracy'] == pytest.approx(0.5)
-    assert (s['identifiable_double_trials'], s['set_accuracy_identifiable']) == (1, 1.0)
 
 
 def test_a_validation_trial_records_what_re_tuning_leaves_of_its_effect():

@@ -173,15 +173,9 @@ def _validation_text(s: dict) -> str:
     if s['single_trials']:
         L.append(f"  single effect: culprit {_pct(s['culprit_accuracy'])} (target >= 95 %), "
                  f"set (nothing extra) {_pct(s['single_set_accuracy'])}")
-        L.append(f"    for information: culprit {_pct(s['culprit_accuracy_identifiable'])} on "
-                 f"the {s['identifiable_single_trials']} trials whose effect re-tuning the "
-                 f"rig's values does not reproduce")
     if s['double_trials']:
         L.append(f"  two effects: set accuracy {_pct(s['set_accuracy'])} (target >= 80 %), "
                  f"first culprit {_pct(s['first_culprit_accuracy'])} (target >= 90 %)")
-        L.append(f"    for information: set accuracy {_pct(s['set_accuracy_identifiable'])} "
-                 f"on the {s['identifiable_double_trials']} trials whose effects re-tuning the "
-                 f"rig's values does not reproduce")
     if s['null_trials']:
         L.append(f"  drift only: false alarms {s['false_alarms']}/{s['null_trials']} = "
                  f"{_pct(s['false_alarm_rate'])} (target <= 5 % at sigma 0.1, <= 10 % at 0.2); "
@@ -190,9 +184,6 @@ def _validation_text(s: dict) -> str:
         L.append(f"  out of library: unexplained or flagged partial "
                  f"{_pct(s['ool_flagged_rate'])} (target >= 80 %), unexplained "
                  f"{_pct(s['ool_unexplained_rate'])}")
-        L.append(f"    for information: flagged {_pct(s['ool_flagged_rate_identifiable'])} on "
-                 f"the {s['identifiable_ool_trials']} trials whose family re-tuning the rig's "
-                 f"values does not reproduce")
     if s['single_trials'] + s['double_trials']:
         L.append(f"  median held-out gap reduction (effect trials) "
                  f"{_pct(s['median_heldout_reduction'])} (target >= 80 %)")

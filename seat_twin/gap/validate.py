@@ -166,12 +166,8 @@ def summarise(results: list[dict]) -> dict:
         ``false_alarm_rate`` (none: an effect named), ``none_unexplained_rate``,
         ``ool_flagged_rate`` (``unexplained`` or a partial effect), ``ool_unexplained_rate``,
         ``median_heldout_reduction`` (effect trials: 1 − J_final/J₀ of the attributed
-        model), the confusion matrix of the first culprit, and the misses. For
-        information, not a target: ``culprit_accuracy_identifiable``,
-        ``set_accuracy_identifiable`` and ``ool_flagged_rate_identifiable``, the same scores
-        on the trials whose every effect is still visible (≥ ``MIN_EFFECT_J``) once the
-        rig's nuisance values are re-tuned to it (truth side,
-        :func:`seat_twin.gap.truth.absorbed_gap`).
+        model), the confusion matrix of the first culprit, and the misses (each with what
+        re-tuning the rig's values leaves of its effects, ``gaps_after_retuning``).
     """
     def kind(r):
         if r['truth'].startswith('ool:'):
@@ -187,14 +183,6 @@ def summarise(results: list[dict]) -> dict:
 
     def set_ok(r):
         return r['verdict'] == 'effect' and sorted(r['culprits']) == sorted(r['truth_effects'])
-    from seat_twin.gap.truth import MIN_EFFECT_J
-
-    def identifiable(r):   # every effect still visible once the rig's values are re-tuned
-        left = r.get('gaps_after_retuning') or {}
-        return bool(left) and min(left.values()) >= MIN_EFFECT_J
-    single_id = [r for r in single if identifiable(r)]
-    double_id = [r for r in double if identifiable(r)]
-    ool_id = [r for r in ool if identifiable(r)]
     rows = [r for r in results if kind(r) in ('single', 'double', 'none')]
     confusion: dict = {}
     for r in rows:
@@ -213,19 +201,12 @@ def summarise(results: list[dict]) -> dict:
         'single_set_accuracy': _rate(sum(map(set_ok, single)), len(single)),
         'set_accuracy': _rate(sum(map(set_ok, double)), len(double)),
         'first_culprit_accuracy': _rate(sum(map(first_ok, double)), len(double)),
-        'identifiable_single_trials': len(single_id),
-        'culprit_accuracy_identifiable': _rate(sum(map(first_ok, single_id)), len(single_id)),
-        'identifiable_double_trials': len(double_id),
-        'set_accuracy_identifiable': _rate(sum(map(set_ok, double_id)), len(double_id)),
         'false_alarms': sum(r['verdict'] == 'effect' for r in null),
         'false_alarm_rate': _rate(sum(r['verdict'] == 'effect' for r in null), len(null)),
         'none_unexplained_rate': _rate(sum(r['verdict'] == 'unexplained' for r in null),
                                        len(null)),
         'ool_flagged_rate': _rate(sum(r['verdict'] == 'unexplained' or r['partial']
                                       for r in ool), len(ool)),
-        'identifiable_ool_trials': len(ool_id),
-        'ool_flagged_rate_identifiable': _rate(sum(r['verdict'] == 'unexplained' or r['partial']
-                                                   for r in ool_id), len(ool_id)),
         'ool_unexplained_rate': _rate(sum(r['verdict'] == 'unexplained' for r in ool),
                                       len(ool)),
         'median_heldout_reduction': float(np.median(red)) if red else math.nan,
