@@ -324,9 +324,10 @@ def absorbed_gap(nominal_cfg: TwinParams, drifted: TwinParams, model: dict, y: d
     ±:data:`DRIFT_BOUND` (×0.55–×1.8) and of :data:`MASSES` within ±:data:`MASS_BOUND` of the
     configured values, the ranges within which drift is not an effect — is fitted to the
     clean outputs ``y`` by ``scipy.optimize.least_squares`` (trf, bounds, no prior), starting
-    from the drifted rig. An effect that such a re-tuning reproduces to within
-    :data:`MIN_EFFECT_J` cannot be told from drift on any record, so it is not identifiable;
-    the fit stops as soon as it gets there.
+    from the drifted rig. It bounds from above what re-calibration can absorb of an effect:
+    re-calibration works on a noisy training part and weighs a prior, so it may absorb
+    less — and the diagnoser does name many effects this bound calls reproducible. The fit
+    stops as soon as the gap is below :data:`MIN_EFFECT_J`.
 
     Parameters
     ----------
@@ -545,8 +546,8 @@ def make_trial(rng: np.random.Generator, nominal: TwinParams, duration_s: float 
         if ok:
             break
     # for information, not for the draw: what is left of each effect once the rig's
-    # nuisance values are re-tuned to it (absorbed_gap); below MIN_EFFECT_J no record can
-    # tell it from drift
+    # nuisance values are re-tuned to it (absorbed_gap, an upper bound on what drift can
+    # absorb)
     for e, pairs in (tests.items() if retune else ()):
         left[e] = min(absorbed_gap(nominal_cfg, nominal, model, target, ax, az, fs, channels)
                       for model, target in pairs)
