@@ -118,13 +118,19 @@ def run_tasks(fn: Callable[..., Any], tasks: Sequence[Any], *, shared: dict[str,
     shared = dict(shared or {})
     total = len(tasks)
     if client is None and not scheduler and workers == 0:
+        from threadpoolctl import threadpool_limits
+
         if setup is not None:
             setup()
         out = []
-        for i, task in enumerate(tasks):
-            out.append(fn(task, **shared))
-            if progress is not None:
-                progress(i + 1, total)
+        # single-threaded BLAS/OpenMP, as in a Dask worker (its nanny sets OMP_NUM_THREADS,
+        # OPENBLAS_NUM_THREADS, MKL_NUM_THREADS to 1): a threaded BLAS sums in another order,
+        # and a serial run must give a cluster's numbers bit for bit
+        with threadpool_limits(limits=1):
+            for i, task in enumerate(tasks):
+                out.append(fn(task, **shared))
+                if progress is not None:
+                    progress(i + 1, total)
         return out
     if client is None:
         with dask_client(workers, scheduler, setup) as own:

@@ -3,7 +3,7 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data:
     acquisition_faults: none
-    clean_gap_nmse: '0.23027849701987266'
+    clean_gap_nmse: '0.22230671479418262'
     command: seat-twin bag make rig --effect slide_friction --duration 60 --rate
       250 --seed 2025
     duration_s: '60.0'
