@@ -373,8 +373,7 @@ def absorbed_gap(nominal_cfg: TwinParams, drifted: TwinParams, model: dict, y: d
         if j < MIN_EFFECT_J:
             raise _Absorbed
         return r
-    try:
-        residual(u0)
+    try:   # least_squares evaluates the start first: the drifted rig's gap is in best
         optimize.least_squares(residual, u0, bounds=(-bound, bound), method='trf',
                                diff_step=0.01, x_scale=0.1, max_nfev=max_nfev, ftol=1e-3,
                                xtol=1e-3)
