@@ -152,6 +152,21 @@ def _rate(k: int, n: int) -> float:
     return k / n if n else math.nan
 
 
+def rate_interval(k: int, n: int, level: float = 0.95) -> list[float]:
+    """Wilson score interval of a rate k/n (``scipy.stats.binomtest``), [low, high].
+
+    A campaign of n trials measures each rate with a binomial uncertainty: 28/30 is
+    compatible with anything from 79 % to 98 % at 95 %. Printed beside every score so that
+    a rate is never read as more certain than its trials make it. ``[nan, nan]`` for n = 0.
+    """
+    if not n:
+        return [math.nan, math.nan]
+    from scipy.stats import binomtest
+
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=level, method='wilson')
+    return [float(ci.low), float(ci.high)]
+
+
 def summarise(results: list[dict]) -> dict:
     """Score a campaign.
 
@@ -167,7 +182,9 @@ def summarise(results: list[dict]) -> dict:
         ``ool_flagged_rate`` (``unexplained`` or a partial effect), ``ool_unexplained_rate``,
         ``median_heldout_reduction`` (effect trials: 1 − J_final/J₀ of the attributed
         model), the confusion matrix of the first culprit, and the misses (each with what
-        re-tuning the rig's values leaves of its effects, ``gaps_after_retuning``).
+        re-tuning the rig's values leaves of its effects, ``gaps_after_retuning``). Every
+        rate also has its ``counts`` [successes, trials] and its Wilson 95 % interval
+        (``intervals_95``, :func:`rate_interval`).
     """
     def kind(r):
         if r['truth'].startswith('ool:'):
@@ -194,21 +211,26 @@ def summarise(results: list[dict]) -> dict:
               (kind(r) in ('single', 'double') and not set_ok(r))
               or (kind(r) == 'none' and r['verdict'] != 'none')
               or (kind(r) == 'ool' and not (r['verdict'] == 'unexplained' or r['partial']))]
+    # every rate as (successes, trials): the rate, its count and its 95 % interval
+    counts = {
+        'culprit_accuracy': (sum(map(first_ok, single)), len(single)),
+        'single_set_accuracy': (sum(map(set_ok, single)), len(single)),
+        'set_accuracy': (sum(map(set_ok, double)), len(double)),
+        'first_culprit_accuracy': (sum(map(first_ok, double)), len(double)),
+        'false_alarm_rate': (sum(r['verdict'] == 'effect' for r in null), len(null)),
+        'none_unexplained_rate': (sum(r['verdict'] == 'unexplained' for r in null), len(null)),
+        'ool_flagged_rate': (sum(r['verdict'] == 'unexplained' or r['partial'] for r in ool),
+                             len(ool)),
+        'ool_unexplained_rate': (sum(r['verdict'] == 'unexplained' for r in ool), len(ool)),
+    }
+    out = {'trials': len(results), 'single_trials': len(single),
+           'double_trials': len(double), 'null_trials': len(null), 'ool_trials': len(ool),
+           'false_alarms': counts['false_alarm_rate'][0]}
+    out.update({key: _rate(k, n) for key, (k, n) in counts.items()})
+    out['counts'] = {key: [int(k), int(n)] for key, (k, n) in counts.items()}
+    out['intervals_95'] = {key: rate_interval(k, n) for key, (k, n) in counts.items()}
     return {
-        'trials': len(results), 'single_trials': len(single), 'double_trials': len(double),
-        'null_trials': len(null), 'ool_trials': len(ool),
-        'culprit_accuracy': _rate(sum(map(first_ok, single)), len(single)),
-        'single_set_accuracy': _rate(sum(map(set_ok, single)), len(single)),
-        'set_accuracy': _rate(sum(map(set_ok, double)), len(double)),
-        'first_culprit_accuracy': _rate(sum(map(first_ok, double)), len(double)),
-        'false_alarms': sum(r['verdict'] == 'effect' for r in null),
-        'false_alarm_rate': _rate(sum(r['verdict'] == 'effect' for r in null), len(null)),
-        'none_unexplained_rate': _rate(sum(r['verdict'] == 'unexplained' for r in null),
-                                       len(null)),
-        'ool_flagged_rate': _rate(sum(r['verdict'] == 'unexplained' or r['partial']
-                                      for r in ool), len(ool)),
-        'ool_unexplained_rate': _rate(sum(r['verdict'] == 'unexplained' for r in ool),
-                                      len(ool)),
+        **out,
         'median_heldout_reduction': float(np.median(red)) if red else math.nan,
         'median_diagnose_s': float(np.median([r['diagnose_s'] for r in results]))
         if results else math.nan,

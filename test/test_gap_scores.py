@@ -1,0 +1,74 @@
+"""Campaign scores of ``gap validate``: counts and the binomial interval of every rate.
+
+The interval is checked against the Wilson score interval written out by hand,
+(p + z²/2n ± z √(p(1 − p)/n + z²/4n²)) / (1 + z²/n) with z the 97.5 % normal quantile,
+and against its value for 28/30 computed on paper (78.7 %, 98.2 %).
+"""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from seat_twin.gap.validate import rate_interval, summarise
+
+Z975 = 1.959963984540054  # 97.5 % quantile of the standard normal
+
+
+def _wilson(k: int, n: int) -> tuple[float, float]:
+    p = k / n
+    centre = p + Z975 ** 2 / (2 * n)
+    half = Z975 * math.sqrt(p * (1 - p) / n + Z975 ** 2 / (4 * n * n))
+    return (centre - half) / (1 + Z975 ** 2 / n), (centre + half) / (1 + Z975 ** 2 / n)
+
+
+@pytest.mark.parametrize('k,n', [(28, 30), (23, 30), (0, 30), (30, 30), (95, 100)])
+def test_interval_is_the_wilson_score_interval(k, n):
+    lo, hi = rate_interval(k, n)
+    want = _wilson(k, n)
+    assert lo == pytest.approx(want[0], abs=1e-12)
+    assert hi == pytest.approx(want[1], abs=1e-12)
+    assert lo <= k / n <= hi
+
+
+def test_interval_of_28_of_30_by_hand():
+    lo, hi = rate_interval(28, 30)
+    assert lo == pytest.approx(0.7868, abs=5e-4)
+    assert hi == pytest.approx(0.9815, abs=5e-4)
+
+
+def test_no_trials_gives_no_interval():
+    assert all(math.isnan(x) for x in rate_interval(0, 0))
+
+
+def _trial(i, truth_effects, verdict, culprits, partial=False, ool=None):
+    truth = f'ool:{ool}' if ool else ('+'.join(truth_effects) or 'none')
+    return {'index': i, 'truth': truth, 'truth_effects': truth_effects, 'verdict': verdict,
+            'culprits': culprits, 'predicted': culprits[0] if culprits else verdict,
+            'partial': partial, 'explained': 1.0, 'top': None, 'top_reduction': 0.0,
+            'top_p_improves': 0.0, 'clean_gap': [], 'gaps_after_retuning': [],
+            'truth_params': {}, 'reduction_attributed': 0.9 if culprits else 0.0,
+            'diagnose_s': 1.0}
+
+
+def test_summary_counts_each_rate_with_its_interval():
+    results = (
+        [_trial(i, ['end_stop'], 'effect', ['end_stop']) for i in range(9)]
+        + [_trial(9, ['end_stop'], 'none', [])]
+        + [_trial(10, [], 'none', []), _trial(11, [], 'effect', ['seat_mass']),
+           _trial(12, [], 'unexplained', [])]
+        + [_trial(13, [], 'unexplained', [], ool='stiction'),
+           _trial(14, [], 'effect', ['slide_friction'], partial=True, ool='stiction'),
+           _trial(15, [], 'effect', ['slide_friction'], ool='stiction')])
+    s = summarise(results)
+    assert s['counts']['culprit_accuracy'] == [9, 10]
+    assert s['culprit_accuracy'] == pytest.approx(0.9)
+    assert s['counts']['false_alarm_rate'] == [1, 3]
+    assert s['false_alarms'] == 1
+    assert s['counts']['none_unexplained_rate'] == [1, 3]
+    assert s['counts']['ool_flagged_rate'] == [2, 3]
+    assert s['counts']['ool_unexplained_rate'] == [1, 3]
+    assert s['counts']['set_accuracy'] == [0, 0] and math.isnan(s['set_accuracy'])
+    assert s['intervals_95']['culprit_accuracy'] == pytest.approx(list(_wilson(9, 10)))
+    assert s['intervals_95']['ool_flagged_rate'] == pytest.approx(list(_wilson(2, 3)))
+    assert [m['index'] for m in s['misses']] == [9, 11, 12, 15]
