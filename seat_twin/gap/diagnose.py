@@ -423,10 +423,14 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     for k in range(max_effects):
         fits: dict[str, Fit] = {}
         if k > 0:
-            # later steps search the best of the previous step's ranking only (an effect
-            # that did not reduce the gap there is not the next one to explain it)
+            # later steps search the best of the previous step's ranking (an effect that did
+            # not reduce the gap there is not the next one to explain it) and every posture:
+            # a posture is judged only once the nuisance set has re-adjusted to it, so its
+            # rank on a model that lacked another effect says nothing (hands on the wheel
+            # ranked last in step 2 beside cross-axis coupling, its nuisance not refitted)
             prev = [r['effect'] for r in rankings[-1] if r['effect'] in remaining]
-            remaining = prev[:LATER_CANDIDATES]
+            remaining = prev[:LATER_CANDIDATES] + [
+                e for e in prev[LATER_CANDIDATES:] if REGISTRY[e].structural]
         for eff in remaining:
             try:
                 f = REGISTRY[eff].fit(ctx)
@@ -439,16 +443,12 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
             break
         if recalibrate:
             # joint refit (effect + nuisance) for the contenders only: the best by training
-            # gap (the others cannot win on the held-out part) and the structural ones
+            # gap (the others cannot win on the held-out part) and, in every step, the
+            # structural ones (postures), whose training gap before the refit is no guide
             order_j = sorted(fits, key=lambda e: fits[e].train_j)
-            if k == 0:
-                contenders = order_j[:JOINT_REFIT]
-                contenders += [e for e in fits if REGISTRY[e].structural
-                               and e not in contenders]
-            else:
-                contenders = order_j[:JOINT_REFIT_LATER]
-                contenders += [e for e in order_j[:JOINT_REFIT_LATER + 2]
-                               if REGISTRY[e].structural and e not in contenders]
+            contenders = order_j[:JOINT_REFIT if k == 0 else JOINT_REFIT_LATER]
+            contenders += [e for e in order_j if REGISTRY[e].structural
+                           and e not in contenders]
             for eff in contenders:
                 try:
                     fits[eff] = refit_jointly(ctx, fits[eff], REGISTRY[eff])
