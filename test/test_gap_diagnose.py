@@ -9,7 +9,8 @@ read back, as ``seat-twin gap`` does.
   default pipeline (re-calibration on) on drifted rigs (stiffness/damping σ = 0.1, masses
   ±5 %, acquisition faults): a drift-only bag gives ``none``, a friction bag names
   ``slide_friction`` and recovers its level;
-- ``-m slow``: two effects attributed in order, a saturating damper (outside the library)
+- ``-m slow``: two effects attributed in order, a posture found in the second step, a
+  saturating damper (outside the library)
   reported as unexplained or partial, the effect most confounded with the masses (M0), and
   a drift-only bag at σ = 0.2.
 """
@@ -126,6 +127,24 @@ def test_out_of_library_is_not_passed_off():
                        out_of_library='random', thresholds=None, recalibrate=True))
     assert r['truth'] == 'ool:saturating_damper'
     assert r['verdict'] == 'unexplained' or r['partial'], (r['verdict'], r['culprits'])
+
+
+@pytest.mark.slow
+def test_posture_found_after_another_effect():
+    """Hands on the wheel beside a cross-axis coupling: both named.
+
+    Trial 60 of ``gap validate --effects 2 --seed 2`` (the validation's own path). The
+    coupling (γ = −0.29) is attributed first; hands on the wheel then has to be searched and
+    refitted with the nuisance set in the second step, where, unrefitted, it ranks last.
+    """
+    from seat_twin.gap.validate import run_trial
+
+    r = run_trial(dict(seed=2, index=60, duration_s=60.0, p_none=0.0, effect=None,
+                       n_effects=2, randomise=0.1, mass_uncertainty=0.05,
+                       out_of_library=None, thresholds=None, recalibrate=True))
+    assert sorted(r['truth_effects']) == ['hands_on_wheel', 'vertical_coupling']
+    assert r['verdict'] == 'effect', r['steps']
+    assert sorted(r['culprits']) == sorted(r['truth_effects']), r['culprits']
 
 
 @pytest.mark.slow
