@@ -161,7 +161,7 @@ def _pct(x: float) -> str:
     return 'n/a (no such trial)' if x != x else f'{x:.1%}'
 
 
-def _rate(s: dict, key: str) -> str:
+def _rate_text(s: dict, key: str) -> str:
     """Format a campaign rate with its count and 95 % interval (28/30 -> 78.7 %-98.2 %)."""
     x = s[key]
     if x != x:
@@ -181,18 +181,21 @@ def _validation_text(s: dict) -> str:
          f"re-calibration {'on' if s['recalibrate'] else 'off'}; thresholds "
          f"{s['thresholds_file']})"]
     if s['single_trials']:
-        L.append(f"  single effect: culprit {_rate(s, 'culprit_accuracy')} (target >= 95 %), "
-                 f"set (nothing extra) {_rate(s, 'single_set_accuracy')}")
+        L.append(f"  single effect: culprit {_rate_text(s, 'culprit_accuracy')} "
+                 f"(target >= 95 %), set (nothing extra) "
+                 f"{_rate_text(s, 'single_set_accuracy')}")
     if s['double_trials']:
-        L.append(f"  two effects: set accuracy {_rate(s, 'set_accuracy')} (target >= 80 %), "
-                 f"first culprit {_rate(s, 'first_culprit_accuracy')} (target >= 90 %)")
+        L.append(f"  two effects: set accuracy {_rate_text(s, 'set_accuracy')} "
+                 f"(target >= 80 %), first culprit "
+                 f"{_rate_text(s, 'first_culprit_accuracy')} (target >= 90 %)")
     if s['null_trials']:
-        L.append(f"  drift only: false alarms {_rate(s, 'false_alarm_rate')} (target <= 5 % at "
-                 f"sigma 0.1, <= 10 % at 0.2); unexplained {_rate(s, 'none_unexplained_rate')}")
+        L.append(f"  drift only: false alarms {_rate_text(s, 'false_alarm_rate')} (target "
+                 f"<= 5 % at sigma 0.1, <= 10 % at 0.2); unexplained "
+                 f"{_rate_text(s, 'none_unexplained_rate')}")
     if s['ool_trials']:
         L.append(f"  out of library: unexplained or flagged partial "
-                 f"{_rate(s, 'ool_flagged_rate')} (target >= 80 %), unexplained "
-                 f"{_rate(s, 'ool_unexplained_rate')}")
+                 f"{_rate_text(s, 'ool_flagged_rate')} (target >= 80 %), unexplained "
+                 f"{_rate_text(s, 'ool_unexplained_rate')}")
     if s['single_trials'] + s['double_trials']:
         L.append(f"  median held-out gap reduction (effect trials) "
                  f"{_pct(s['median_heldout_reduction'])} (target >= 80 %)")
