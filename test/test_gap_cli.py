@@ -47,8 +47,12 @@ def test_calibrate_writes_the_named_file(tmp_path, capsys):
     obj = json.loads(capsys.readouterr().out)
     data = json.loads(out.read_text())
     thr = data['nominal']
-    assert set(thr) >= {'g_min', 'p_min', 'j_none', 'provenance'}
+    assert set(thr) >= {'g_min', 'g_clear', 'p_min', 'j_none', 'provenance'}
     assert thr['provenance']['null_trials'] == 1 and obj['file'] == str(out)
+    # g_clear = max(g_min, 0.5, 2 x the best null candidate's largest reduction), from the
+    # figure the file records beside it
+    assert thr['g_clear'] == max(thr['g_min'], 0.5,
+                                 2.0 * thr['provenance']['best_reduction_max'])
     assert _digest(THRESHOLDS_FILE) == before
 
 
@@ -132,3 +136,15 @@ def test_validation_on_dask_equals_serial():
             {k: v for k, v in b.items() if k not in drop}
     assert serial['culprit_accuracy'] == dask['culprit_accuracy'] or \
         np.isnan(serial['culprit_accuracy'])
+
+
+def test_shipped_g_clear_follows_its_rule_from_the_recorded_null_figures():
+    """The shipped g_clear was added from the calibration run's recorded figures."""
+    data = json.loads(THRESHOLDS_FILE.read_text())
+    for key in ('nominal', 'recalibrated'):
+        thr = data[key]
+        assert thr['g_clear'] == max(thr['g_min'], 0.5,
+                                     2.0 * thr['provenance']['best_reduction_max'])
+    # half the gap: above 2 x 0.0971 (the best null candidate's largest reduction, seed
+    # 1001, 60 nulls)
+    assert data['recalibrated']['g_clear'] == 0.5

@@ -10,7 +10,8 @@ read back, as ``seat-twin gap`` does.
   ±5 %, acquisition faults): a drift-only bag gives ``none``, a friction bag names
   ``slide_friction`` and recovers its level;
 - ``-m slow``: two effects attributed in order, a posture found in the second step, a
-  saturating damper (outside the library)
+  large first-step effect credited though the held-out drift refit beats it (alone: partial;
+  confirmed once the second effect is in), a saturating damper (outside the library)
   reported as unexplained or partial, the effect most confounded with the masses (M0), and
   a drift-only bag at σ = 0.2.
 """
@@ -145,6 +146,53 @@ def test_posture_found_after_another_effect():
     assert sorted(r['truth_effects']) == ['hands_on_wheel', 'vertical_coupling']
     assert r['verdict'] == 'effect', r['steps']
     assert sorted(r['culprits']) == sorted(r['truth_effects']), r['culprits']
+
+
+def _trial(seed, index, n_effects):
+    from seat_twin.gap.validate import run_trial
+
+    return run_trial(dict(seed=seed, index=index, duration_s=60.0, p_none=0.0, effect=None,
+                          n_effects=n_effects, randomise=0.1, mass_uncertainty=0.05,
+                          out_of_library=None, thresholds=None, recalibrate=True))
+
+
+@pytest.mark.slow
+def test_a_large_first_step_effect_is_credited_though_the_drift_refit_beats_it():
+    """A damper asymmetry a = −0.52 whose fit does not carry over to the held-out part.
+
+    Trial 75 of ``gap validate --effects 1 --seed 1``. A slide's rest offset in the first
+    seconds drags the fit (a ≈ −0.87): held-out gap 0.079 -> 0.035, a reduction of 56 %, above
+    the 50 % of g_clear (more than twice the best any drift-only null reached), yet the
+    nuisance set refitted on the held-out part alone reaches 0.010. Before the waiver the verdict was
+    ``unexplained`` with nothing named; now the asymmetry is named, flagged partial.
+    """
+    r = _trial(1, 75, 1)
+    assert r['truth_effects'] == ['damper_asymmetry']
+    assert r['verdict'] == 'effect' and r['culprits'] == ['damper_asymmetry'], r['steps']
+    step = r['steps'][0]
+    assert step['drift_test'] == 'waived'
+    assert step['heldout_gap_drift_refit'] < step['heldout_gap_after']
+    assert r['partial'] and any('re-tuning' in x for x in r['partial_reasons'])
+
+
+@pytest.mark.slow
+def test_a_waived_drift_test_is_confirmed_by_the_final_model():
+    """A 15 ms delay of the seat-frame channel beside a damper asymmetry a = 0.58.
+
+    Trial 16 of ``gap validate --effects 2 --seed 2``. In step 1 the asymmetry (reduction
+    69 %) does not beat the held-out drift refit, which the missing delay keeps close; once
+    the delay is attributed, the final model without the asymmetry, nuisance refitted on the
+    held-out part, no longer matches the final model: confirmed, not partial. Before the
+    waiver nothing was named (``unexplained``).
+    """
+    r = _trial(2, 16, 2)
+    assert sorted(r['truth_effects']) == ['damper_asymmetry', 'sensor_delay']
+    assert r['verdict'] == 'effect', r['steps']
+    assert sorted(r['culprits']) == sorted(r['truth_effects']), r['culprits']
+    asym = next(s for s in r['steps'] if s['effect'] == 'damper_asymmetry')
+    assert asym['drift_test'] == 'confirmed'
+    assert asym['heldout_gap_drift_refit_final'] > r['heldout_gap_after']
+    assert not r['partial'], r['partial_reasons']
 
 
 @pytest.mark.slow

@@ -50,3 +50,31 @@ def test_without_an_attributed_effect_the_gap_decides_none_or_unexplained():
 def test_a_thresholds_file_without_r_none_uses_j_none_only():
     thr = {'j_none': 0.038}
     assert decide_verdict(0.004, 0.004, 0.002, False, thr)[0] == 'none'
+
+
+def test_the_drift_test_is_waived_only_in_the_first_step_and_only_beyond_g_clear():
+    from seat_twin.gap.diagnose import drift_test
+    # beaten whatever the step: 0.03 < 0.04
+    assert drift_test(0.03, 0.04, 0.1, first_step=False, g_clear=0.19) == 'beaten'
+    # not beaten (0.0346 > 0.0099): a first-step reduction 0.561 >= 0.19 waives it ...
+    assert drift_test(0.0346, 0.0099, 0.561, first_step=True, g_clear=0.19) == 'waived'
+    # ... a reduction just below g_clear does not, nor does a later step, nor a file
+    # without g_clear (infinite)
+    assert drift_test(0.0346, 0.0099, 0.189, first_step=True, g_clear=0.19) == 'failed'
+    assert drift_test(0.0346, 0.0099, 0.561, first_step=False, g_clear=0.19) == 'failed'
+    assert drift_test(0.0346, 0.0099, 0.561, first_step=True) == 'failed'
+    # a drift refit not computed (NaN) is never beaten: 0.03 < nan is False
+    assert drift_test(0.03, float('nan'), 0.05, first_step=True, g_clear=0.19) == 'failed'
+
+
+def test_an_effect_credited_with_its_drift_test_waived_makes_the_verdict_partial():
+    # explained = (0.0788 - 0.0079) / (0.0788 - 0.0057) = 0.9699 (> 80 %), gap left below
+    # j_none: only the waiver flags it, naming the effect and both gaps
+    v, ex, why = decide_verdict(0.0788, 0.0079, 0.0057, True, THR,
+                                waived=[('damper_asymmetry', 0.0079, 0.0062)])
+    assert v == 'effect' and ex == pytest.approx(0.0709 / 0.0731, rel=1e-12)
+    assert len(why) == 1 and 'damper_asymmetry' in why[0]
+    assert '0.0062' in why[0] and '0.0079' in why[0]
+    # explained below 50 %: unexplained, the waiver does not rescue it
+    assert decide_verdict(0.0788, 0.05, 0.0057, True, THR,
+                          waived=[('damper_asymmetry', 0.05, 0.0099)])[0] == 'unexplained'

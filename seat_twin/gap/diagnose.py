@@ -18,14 +18,20 @@
    :func:`load_thresholds`): held-out reduction 1 − J_h/J_before ≥ g_min, P(J_h < J_before) ≥
    p_min, and J_h below the gap of the current model whose nuisance set is refitted *on the
    held-out part itself* — what parameter drift alone can explain (drift is not an effect).
+   In the first step that last test is waived for a reduction ≥ g_clear: at least half the
+   held-out gap, and twice the largest reduction the best candidate of any drift-only null
+   reached (:func:`drift_test`). A waived
+   test is taken again on the final model when later effects were attributed (without the
+   effect, nuisance refitted on the held-out part); unless the final model then beats that
+   refit (``confirmed``) the verdict is flagged ``partial``.
    With several effects attributed, each one's drop-one contribution to the final model is
    reported (held-out gap increase without it, nuisance re-fitted); it does not reorder them.
 6. Verdict: ``effect`` when at least one effect is attributed and the attributed effects
    explain at least half of the excess gap (J₀ − j_floor); ``unexplained`` when they explain
    less (the attributed ones are the partial explanation) or when none passes and J₀ > j_none;
    else ``none`` (J₀ ≤ j_none and J₀ ≤ r_none × the record's noise floor). An ``effect``
-   verdict is flagged ``partial`` when they explain < 80 % or its final gap is still above
-   j_none.
+   verdict is flagged ``partial`` when they explain < 80 %, its final gap is still above
+   j_none, or an effect was credited with its drift test waived.
 
 The diagnoser knows only the record and the nominal parameters (never the truth of a
 validation trial).
@@ -69,7 +75,12 @@ LATER_CANDIDATES = 6     # later steps search this many best of the previous, an
 MAX_EFFECTS = 3          # at most this many effects attributed
 EXPLAINED_MIN = 0.5      # attributed effects must explain this share of the excess gap
 PARTIAL_BELOW = 0.8      # an effect verdict explaining less is flagged partial
+# the least first-step reduction that waives the drift-refit test (:func:`drift_test`): half
+# the held-out gap, the share the verdict asks of an explanation (calibration may raise it)
+G_CLEAR_MIN = EXPLAINED_MIN
 THRESHOLD_KEYS = ('g_min', 'p_min', 'j_none')
+# outcomes of :func:`drift_test`, and ``confirmed``: waived in step 1, beaten by the final model
+DRIFT_TESTS = ('beaten', 'waived', 'failed', 'confirmed')
 
 
 def load_thresholds(recalibrate: bool = True, path: str | Path | None = None
@@ -493,9 +504,12 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         # nuisance set refitted on the held-out data itself
         best['heldout_gap_drift_refit'] = drift_refit(current) if (gates or k == 0) \
             else math.nan
-        beats_drift = best['heldout_gap_after'] < best['heldout_gap_drift_refit']
+        best['drift_test'] = drift_test(best['heldout_gap_after'],
+                                        best['heldout_gap_drift_refit'], best['reduction'],
+                                        first_step=k == 0,
+                                        g_clear=thr.get('g_clear', math.inf))
         tick(f'step {k + 1}: score')
-        if not (gates and beats_drift and best['credible']):
+        if not (gates and best['drift_test'] != 'failed' and best['credible']):
             rejected = best
             break
         steps.append(best)
@@ -516,6 +530,16 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
                 lambda aug: float(_sq(meas_h, pred(aug), hold, scales).mean()))
             s['heldout_gap_without'] = j_without
             s['heldout_contribution'] = j_without - j_cur
+            if s.get('drift_test') == 'waived' and ctx_hold is not None:
+                # a test waived in step 1 is taken again on the final model: without this
+                # effect, the others kept and the nuisance set refitted on the held-out part
+                # itself, is the final model's gap still the lower? (an effect the first
+                # step's model lacked can keep that refit close, two-effect trial 16)
+                s['heldout_gap_drift_refit_final'] = _heldout_without(
+                    others, final_nuis, ctx_hold,
+                    lambda aug: float(_sq(meas_h, pred(aug), hold, scales).mean()))
+                if j_cur < s['heldout_gap_drift_refit_final']:
+                    s['drift_test'] = 'confirmed'
         # dominant first: each effect's own size in the final model, the mean-square change
         # of the predicted channels (about their means, / s_c², mean over channels, whole
         # record) when it alone is removed with every other value kept — how much of the
@@ -554,7 +578,10 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     # the part of the held-out gap that sensor noise explains, from the final model's
     # residual spectrum: what is left above it is the gap to explain
     j_floor = W.noise_floor({c: meas_h[c] - final[c][hold] for c in names}, scales, fs)
-    verdict, explained, partial_reasons = decide_verdict(j0, j_cur, j_floor, bool(steps), thr)
+    verdict, explained, partial_reasons = decide_verdict(
+        j0, j_cur, j_floor, bool(steps), thr,
+        waived=[(s['effect'], s['heldout_gap_after'], s['heldout_gap_drift_refit'])
+                for s in steps if s.get('drift_test') == 'waived'])
     if bar is not None:
         bar.close()
     timing['total'] = time.perf_counter() - t_start
@@ -574,8 +601,52 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     return d
 
 
+def drift_test(heldout_gap: float, drift_refit_gap: float, reduction: float, *,
+               first_step: bool, g_clear: float = math.inf) -> str:
+    """Outcome of the "drift is not an effect" test of a candidate (module docstring, item 5).
+
+    Parameters
+    ----------
+    heldout_gap : float
+        Held-out gap J_h of the candidate (its values fitted on the training part).
+    drift_refit_gap : float
+        Held-out gap of the current model with its nuisance set refitted on the held-out part
+        itself (NaN when not computed).
+    reduction : float
+        The candidate's held-out reduction 1 − J_h / J_before.
+    first_step : bool
+        The candidate is tested against the re-calibrated baseline (step 1).
+    g_clear : float
+        Reduction from which the test is waived in the first step (thresholds file; ∞ when
+        absent).
+
+    Returns
+    -------
+    str
+        ``beaten`` (J_h below the drift refit), ``waived`` (not below it, but a first-step
+        reduction ≥ g_clear) or ``failed``.
+
+    Notes
+    -----
+    The drift refit fits about a dozen stiffness, damping and mass values to the held-out
+    part alone, in sample: on 18 s it can take up the signature of a mechanism whose values,
+    fitted on the training part, do not carry over exactly (a slide's rest offset drags
+    them). g_clear is at least half the held-out gap (:data:`G_CLEAR_MIN`) and twice the
+    largest reduction the best candidate of any drift-only null reached, with or without
+    beating the refit: a first-step reduction that large is not what drift produces,
+    whatever the in-sample refit does. It is waived in the first step
+    only, where the nulls calibrate it (their decision is the first step's); a later step
+    measures against a model with effects, for which no null was run.
+    """
+    if heldout_gap < drift_refit_gap:
+        return 'beaten'
+    if first_step and reduction >= g_clear:
+        return 'waived'
+    return 'failed'
+
+
 def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
-                   thr: dict) -> tuple[str, float, list[str]]:
+                   thr: dict, waived=()) -> tuple[str, float, list[str]]:
     """Verdict of a diagnosis from its held-out gaps (module docstring, item 6).
 
     Parameters
@@ -590,6 +661,9 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
         At least one effect passed the tests.
     thr : dict
         Thresholds (``j_none``; ``r_none`` when calibrated).
+    waived : iterable of (str, float, float)
+        (effect, its held-out gap, the drift refit's) of each attributed effect whose drift
+        test was waived (:func:`drift_test`): each makes an ``effect`` verdict partial.
 
     Returns
     -------
@@ -616,6 +690,11 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
         if j_final > thr['j_none']:
             reasons.append(f"the gap left ({j_final:.4f}) is above what noise explains "
                            f"({thr['j_none']:.4f})")
+        for eff, j_h, j_drift in waived:
+            reasons.append(f"re-tuning the rig's values on the held-out part reproduces it "
+                           f"better ({j_drift:.4f}) than {eff} fitted on the training part "
+                           f"({j_h:.4f}): {eff} is credited for a reduction no drift-only "
+                           f"record approached, but its fit does not carry over whole")
         return 'effect', float(explained), reasons
     if j0 > thr['j_none'] or (j_floor > 0 and j0 > r_none * j_floor):
         # the gap is above what noise explains: absolutely (j_none), or relative to this
@@ -702,5 +781,5 @@ def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
     return score(rest)
 
 
-__all__ = ['Diagnosis', 'diagnose', 'decide_verdict', 'effect_sizes', 'load_thresholds',
-           'store_thresholds', 'block_bootstrap', 'THRESHOLDS_FILE', 'MAX_EFFECTS']
+__all__ = ['Diagnosis', 'diagnose', 'decide_verdict', 'drift_test', 'effect_sizes',
+           'load_thresholds', 'store_thresholds', 'G_CLEAR_MIN', 'block_bootstrap', 'THRESHOLDS_FILE', 'MAX_EFFECTS']

@@ -107,7 +107,9 @@ def run_trial(task: dict, pool=None) -> dict:
         'steps': [{k: s.get(k) for k in ('effect', 'params', 'reduction', 'p_improves',
                                          'confidence', 'heldout_gap_before',
                                          'heldout_gap_after', 'heldout_gap_drift_refit',
-                                         'heldout_contribution', 'effect_size')}
+                                         'drift_test', 'heldout_gap_drift_refit_final',
+                                         'heldout_contribution',
+                                         'effect_size')}
                   for s in d.steps],
         'top': top['effect'] if top else None,
         'top_reduction': best['reduction'] if best else 0.0,
@@ -300,7 +302,8 @@ def validate(trials: int, seed: int, *, duration_s: float = 90.0, p_none: float 
                 'n_effects': n_effects, 'randomise': randomise,
                 'mass_uncertainty': mass_uncertainty, 'out_of_library': out_of_library,
                 'recalibrate': recalibrate, 'thresholds_file': thr.get('file'),
-                'thresholds': {k: thr[k] for k in ('g_min', 'p_min', 'j_none')},
+                'thresholds': {k: thr[k] for k in ('g_min', 'g_clear', 'p_min', 'j_none')
+                               if k in thr},
                 'results': res})
     return out
 
@@ -322,6 +325,9 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0,
       also beat the held-out drift refit);
     - ``j_none`` = 3 × the 95th percentile of the baseline's held-out gap J₀;
     - ``r_none`` = 1.25 × the largest ratio of J₀ to the record's noise floor;
+    - ``g_clear`` = max(g_min, 0.5, 2 × the largest reduction of the best null candidate):
+      from it the first step waives the drift-refit test
+      (:func:`seat_twin.gap.diagnose.drift_test`; 0.5 = ``G_CLEAR_MIN``);
     - ``p_min`` = 0.95.
 
     Returns
@@ -336,6 +342,8 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0,
                                   effect='none', randomise=sigma,
                                   mass_uncertainty=mass_uncertainty,
                                   thresholds=NEVER_DECIDE, recalibrate=recalibrate)]
+    from seat_twin.gap.diagnose import G_CLEAR_MIN
+
     res = _run_many(tasks, workers, scheduler, progress, 'gap calibrate')
     best = np.array([r['top_reduction'] for r in res])
     beat = np.array([r['top_reduction'] for r in res if r['top_beats_drift']] or [0.0])
@@ -343,8 +351,10 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0,
     ratio = np.array([r['heldout_gap_before'] / r['noise_floor'] for r in res
                       if r['noise_floor'] > 0] or [1.0])
     sig = ' '.join(f'{s:g}' for s in randomise)
+    g_min = float(max(0.03, 1.25 * np.quantile(best, 0.95), 2.0 * beat.max()))
     thr = {
-        'g_min': float(max(0.03, 1.25 * np.quantile(best, 0.95), 2.0 * beat.max())),
+        'g_min': g_min,
+        'g_clear': float(max(g_min, G_CLEAR_MIN, 2.0 * best.max())),
         'p_min': 0.95,
         'j_none': float(3.0 * np.quantile(j0, 0.95)),
         'r_none': float(1.25 * ratio.max()),
@@ -364,7 +374,8 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0,
             'j0_over_noise_floor_max': float(ratio.max()),
             'rule': 'g_min = max(0.03, 1.25 x p95 null best reduction, 2 x max null reduction '
                     'that beat the held-out drift refit); j_none = 3 x p95 null J0; '
-                    'r_none = 1.25 x max null J0 / noise floor; p_min = 0.95',
+                    'r_none = 1.25 x max null J0 / noise floor; g_clear = max(g_min, 0.5, 2 x '
+                    'max null best reduction); p_min = 0.95',
             'date': time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime()),
         },
     }
