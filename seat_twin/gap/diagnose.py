@@ -693,8 +693,9 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
         for eff, j_h, j_drift in waived:
             reasons.append(f"re-tuning the rig's values on the held-out part reproduces it "
                            f"better ({j_drift:.4f}) than {eff} fitted on the training part "
-                           f"({j_h:.4f}): {eff} is credited for a reduction no drift-only "
-                           f"record approached, but its fit does not carry over whole")
+                           f"({j_h:.4f}): {eff} is credited because it takes away at least "
+                           f"g_clear of the held-out gap, but its fit does not carry over "
+                           f"whole")
         return 'effect', float(explained), reasons
     if j0 > thr['j_none'] or (j_floor > 0 and j0 > r_none * j_floor):
         # the gap is above what noise explains: absolutely (j_none), or relative to this
