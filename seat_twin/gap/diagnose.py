@@ -19,8 +19,8 @@
    p_min, and J_h below the gap of the current model whose nuisance set is refitted *on the
    held-out part itself* — what parameter drift alone can explain (drift is not an effect).
    In the first step that last test is waived for a reduction ≥ g_clear: at least half the
-   held-out gap, and twice the largest reduction the best candidate of any drift-only null
-   reached (:func:`drift_test`). A waived
+   held-out gap, and twice the largest reduction the best candidate of any calibration
+   null reached (:func:`drift_test`). A waived
    test is taken again on the final model when later effects were attributed (without the
    effect, nuisance refitted on the held-out part); unless the final model then beats that
    refit (``confirmed``) the verdict is flagged ``partial``.
@@ -632,9 +632,9 @@ def drift_test(heldout_gap: float, drift_refit_gap: float, reduction: float, *,
     part alone, in sample: on 18 s it can take up the signature of a mechanism whose values,
     fitted on the training part, do not carry over exactly (a slide's rest offset drags
     them). g_clear is at least half the held-out gap (:data:`G_CLEAR_MIN`) and twice the
-    largest reduction the best candidate of any drift-only null reached, with or without
-    beating the refit: a first-step reduction that large is not what drift produces,
-    whatever the in-sample refit does. It is waived in the first step
+    largest reduction the best candidate of any calibration null reached, with or without
+    beating the refit; the nulls' candidates that failed the refit stayed far below it
+    (docs/gap.md, step 6). It is waived in the first step
     only, where the nulls calibrate it (their decision is the first step's); a later step
     measures against a model with effects, for which no null was run.
     """
