@@ -162,9 +162,9 @@ def test_a_large_first_step_effect_is_credited_though_the_drift_refit_beats_it()
 
     Trial 75 of ``gap validate --effects 1 --seed 1``. A slide's rest offset in the first
     seconds drags the fit (a ≈ −0.87): held-out gap 0.079 -> 0.035, a reduction of 56 %, above
-    the 50 % of g_clear (more than twice the best any drift-only null reached), yet the
-    nuisance set refitted on the held-out part alone reaches 0.010. Before the waiver the verdict was
-    ``unexplained`` with nothing named; now the asymmetry is named, flagged partial.
+    the 50 % of g_clear (more than twice the best any calibration null reached), yet the
+    nuisance set refitted on the held-out part alone reaches 0.010. Before the waiver the
+    verdict was ``unexplained`` with nothing named; now the asymmetry is named, partial.
     """
     r = _trial(1, 75, 1)
     assert r['truth_effects'] == ['damper_asymmetry']

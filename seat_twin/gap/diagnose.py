@@ -783,4 +783,5 @@ def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
 
 
 __all__ = ['Diagnosis', 'diagnose', 'decide_verdict', 'drift_test', 'effect_sizes',
-           'load_thresholds', 'store_thresholds', 'G_CLEAR_MIN', 'block_bootstrap', 'THRESHOLDS_FILE', 'MAX_EFFECTS']
+           'load_thresholds', 'store_thresholds', 'G_CLEAR_MIN', 'block_bootstrap',
+           'THRESHOLDS_FILE', 'MAX_EFFECTS']
