@@ -1,7 +1,9 @@
 """A parameter change in the running graph (separate processes, real DDS).
 
-While a 40 s bag replays at 2x, ``seat-twin param set twin suspension.stiffness 3400`` (the
-paper's proposed stiffness) is sent mid-run. Checked on the recorded ``/twin/block``: the
+While an 80 s bag replays at 2x, ``seat-twin param set twin suspension.stiffness 3400`` (the
+paper's proposed stiffness) is sent mid-run. (80 s, not 40: the four ``param`` calls are each a
+process that starts rclpy; on a loaded 2-core machine they and the constraints node's next
+status outlasted the 20 s of wall time a 40 s bag gives, and the graph ended first.) Checked on the recorded ``/twin/block``: the
 change takes effect from one sample k on (its ``param_version`` channel switches exactly once),
 the recorded outputs equal an offline stepper fed the same samples with ``set_params`` at k,
 and they differ from the unchanged twin after k. The constraints node's verdict follows the
@@ -18,7 +20,7 @@ pytest.importorskip('rclpy')
 from graph_helpers import Listener, Proc, last_json, launch_cmd, make_bag, seat_twin  # noqa: E402
 
 RATE = 2.0
-DURATION_S = 40.0
+DURATION_S = 80.0
 
 
 @pytest.fixture(scope='module')
