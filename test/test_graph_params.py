@@ -1,14 +1,15 @@
 """A parameter change in the running graph (separate processes, real DDS).
 
 While an 80 s bag replays at 2x, ``seat-twin param set twin suspension.stiffness 3400`` (the
-paper's proposed stiffness) is sent mid-run. (80 s, not 40: the four ``param`` calls are each a
-process that starts rclpy; on a loaded 2-core machine they and the constraints node's next
-status outlasted the 20 s of wall time a 40 s bag gives, and the graph ended first.) Checked on the recorded ``/twin/block``: the
-change takes effect from one sample k on (its ``param_version`` channel switches exactly once),
-the recorded outputs equal an offline stepper fed the same samples with ``set_params`` at k,
-and they differ from the unchanged twin after k. The constraints node's verdict follows the
-change. Invalid values (out of range; a non-physical cross-parameter combination) are rejected
-with their reason and the graph keeps running without losing a sample.
+paper's proposed stiffness) is sent mid-run. (80 s, not 40: the four ``param`` calls are each
+a process that starts rclpy; on a loaded 2-core machine they and the constraints node's next
+status outlasted the 20 s of wall time a 40 s bag gives, and the graph ended first.)
+Checked on the recorded ``/twin/block``: the change takes effect from one sample k on (its
+``param_version`` channel switches exactly once), the recorded outputs equal an offline
+stepper fed the same samples with ``set_params`` at k, and they differ from the unchanged
+twin after k. The constraints node's verdict follows the change. Invalid values (out of
+range; a non-physical cross-parameter combination) are rejected with their reason and the
+graph keeps running without losing a sample.
 """
 from __future__ import annotations
 
