@@ -130,6 +130,14 @@ def test_out_of_library_is_not_passed_off():
     assert r['verdict'] == 'unexplained' or r['partial'], (r['verdict'], r['culprits'])
 
 
+def _trial(seed, index, n_effects):
+    from seat_twin.gap.validate import run_trial
+
+    return run_trial(dict(seed=seed, index=index, duration_s=60.0, p_none=0.0, effect=None,
+                          n_effects=n_effects, randomise=0.1, mass_uncertainty=0.05,
+                          out_of_library=None, thresholds=None, recalibrate=True))
+
+
 @pytest.mark.slow
 def test_posture_found_after_another_effect():
     """Hands on the wheel beside a cross-axis coupling: both named.
@@ -138,22 +146,10 @@ def test_posture_found_after_another_effect():
     coupling (γ = −0.29) is attributed first; hands on the wheel then has to be searched and
     refitted with the nuisance set in the second step, where, unrefitted, it ranks last.
     """
-    from seat_twin.gap.validate import run_trial
-
-    r = run_trial(dict(seed=2, index=60, duration_s=60.0, p_none=0.0, effect=None,
-                       n_effects=2, randomise=0.1, mass_uncertainty=0.05,
-                       out_of_library=None, thresholds=None, recalibrate=True))
+    r = _trial(2, 60, 2)
     assert sorted(r['truth_effects']) == ['hands_on_wheel', 'vertical_coupling']
     assert r['verdict'] == 'effect', r['steps']
     assert sorted(r['culprits']) == sorted(r['truth_effects']), r['culprits']
-
-
-def _trial(seed, index, n_effects):
-    from seat_twin.gap.validate import run_trial
-
-    return run_trial(dict(seed=seed, index=index, duration_s=60.0, p_none=0.0, effect=None,
-                          n_effects=n_effects, randomise=0.1, mass_uncertainty=0.05,
-                          out_of_library=None, thresholds=None, recalibrate=True))
 
 
 @pytest.mark.slow

@@ -20,10 +20,10 @@
    held-out part itself* — what parameter drift alone can explain (drift is not an effect).
    In the first step that last test is waived for a reduction ≥ g_clear: at least half the
    held-out gap, and twice the largest reduction the best candidate of any calibration
-   null reached (:func:`drift_test`). A waived
-   test is taken again on the final model when later effects were attributed (without the
-   effect, nuisance refitted on the held-out part); unless the final model then beats that
-   refit (``confirmed``) the verdict is flagged ``partial``.
+   null reached (:func:`drift_test`). A waived test is taken again on the final model when
+   later effects were attributed (without the effect, nuisance refitted on the held-out
+   part); unless the final model then beats that refit (``confirmed``) the verdict is
+   flagged ``partial``.
    With several effects attributed, each one's drop-one contribution to the final model is
    reported (held-out gap increase without it, nuisance re-fitted); it does not reorder them.
 6. Verdict: ``effect`` when at least one effect is attributed and the attributed effects
@@ -79,8 +79,6 @@ PARTIAL_BELOW = 0.8      # an effect verdict explaining less is flagged partial
 # the held-out gap, the share the verdict asks of an explanation (calibration may raise it)
 G_CLEAR_MIN = EXPLAINED_MIN
 THRESHOLD_KEYS = ('g_min', 'p_min', 'j_none')
-# outcomes of :func:`drift_test`, and ``confirmed``: waived in step 1, beaten by the final model
-DRIFT_TESTS = ('beaten', 'waived', 'failed', 'confirmed')
 
 
 def load_thresholds(recalibrate: bool = True, path: str | Path | None = None
@@ -411,6 +409,10 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     j0 = float(sq_nom.mean())
     j_uncal = float(_sq(meas_h, sim_nom, hold, scales).mean())
 
+    def heldout_gap(aug: Augmentation) -> float:
+        """Held-out gap J of the model ``aug``."""
+        return float(_sq(meas_h, pred(aug), hold, scales).mean())
+
     def drift_refit(aug: Augmentation) -> float:
         """Held-out gap of ``aug`` with its nuisance set refitted on the held-out part."""
         if ctx_hold is None:
@@ -420,7 +422,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         rest = aug.without(free)
         nuis, _j = calibrate_nuisance(ctx_hold, rest.with_, nuis0, max_nfev=NUISANCE_MAX_NFEV,
                                       exclude=ctx.fixed)
-        return float(_sq(meas_h, pred(rest.with_(nuis)), hold, scales).mean())
+        return heldout_gap(rest.with_(nuis))
 
     # ---- WHICH, sequentially
     t_fit = time.perf_counter()
@@ -525,9 +527,8 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
                       if k in NUISANCE and k not in ctx.fixed}
         for i, s in enumerate(steps):
             others = [o for j, o in enumerate(steps) if j != i]
-            j_without = _heldout_without(
-                others, final_nuis, ctx if recalibrate else None,
-                lambda aug: float(_sq(meas_h, pred(aug), hold, scales).mean()))
+            j_without = _heldout_without(others, final_nuis, ctx if recalibrate else None,
+                                         heldout_gap)
             s['heldout_gap_without'] = j_without
             s['heldout_contribution'] = j_without - j_cur
             if s.get('drift_test') == 'waived' and ctx_hold is not None:
@@ -536,8 +537,7 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
                 # itself, is the final model's gap still the lower? (an effect the first
                 # step's model lacked can keep that refit close, two-effect trial 16)
                 s['heldout_gap_drift_refit_final'] = _heldout_without(
-                    others, final_nuis, ctx_hold,
-                    lambda aug: float(_sq(meas_h, pred(aug), hold, scales).mean()))
+                    others, final_nuis, ctx_hold, heldout_gap)
                 if j_cur < s['heldout_gap_drift_refit_final']:
                     s['drift_test'] = 'confirmed'
         # dominant first: each effect's own size in the final model, the mean-square change
@@ -634,9 +634,10 @@ def drift_test(heldout_gap: float, drift_refit_gap: float, reduction: float, *,
     them). g_clear is at least half the held-out gap (:data:`G_CLEAR_MIN`) and twice the
     largest reduction the best candidate of any calibration null reached, with or without
     beating the refit; the nulls' candidates that failed the refit stayed far below it
-    (docs/gap.md, step 6). It is waived in the first step
-    only, where the nulls calibrate it (their decision is the first step's); a later step
-    measures against a model with effects, for which no null was run.
+    (docs/gap.md, step 6). It is waived in the first step only, where the nulls calibrate it
+    (their decision is the first step's); a later step measures against a model with
+    effects, for which no null was run. A waived step of a multi-effect diagnosis is marked
+    ``confirmed`` once the final model beats the same refit without it.
     """
     if heldout_gap < drift_refit_gap:
         return 'beaten'

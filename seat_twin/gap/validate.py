@@ -108,14 +108,13 @@ def run_trial(task: dict, pool=None) -> dict:
                                          'confidence', 'heldout_gap_before',
                                          'heldout_gap_after', 'heldout_gap_drift_refit',
                                          'drift_test', 'heldout_gap_drift_refit_final',
-                                         'heldout_contribution',
-                                         'effect_size')}
+                                         'heldout_contribution', 'effect_size')}
                   for s in d.steps],
         'top': top['effect'] if top else None,
         'top_reduction': best['reduction'] if best else 0.0,
         'top_p_improves': best['p_improves'] if best else 0.0,
-        'top_beats_drift': bool(best and best['heldout_gap_after']
-                                < best['heldout_gap_drift_refit']),
+        # the first step's own outcome (a waived then confirmed step did not beat it there)
+        'top_beats_drift': bool(best and best['drift_test'] == 'beaten'),
         'top_params': top['params'] if top else {},
         'true_effect_reduction': true_rank['reduction'] if true_rank else None,
         'heldout_gap_before': d.heldout_j0,
@@ -335,6 +334,8 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0,
     dict
         ``thresholds`` (with their ``provenance``) and ``results``.
     """
+    from seat_twin.gap.diagnose import G_CLEAR_MIN
+
     tasks = []
     for k, sigma in enumerate(randomise):
         tasks += [dict(t, index=k * trials + t['index'])
@@ -342,8 +343,6 @@ def calibrate(trials: int, seed: int, *, duration_s: float = 90.0,
                                   effect='none', randomise=sigma,
                                   mass_uncertainty=mass_uncertainty,
                                   thresholds=NEVER_DECIDE, recalibrate=recalibrate)]
-    from seat_twin.gap.diagnose import G_CLEAR_MIN
-
     res = _run_many(tasks, workers, scheduler, progress, 'gap calibrate')
     best = np.array([r['top_reduction'] for r in res])
     beat = np.array([r['top_reduction'] for r in res if r['top_beats_drift']] or [0.0])
