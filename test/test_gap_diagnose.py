@@ -81,7 +81,12 @@ def test_friction_on_drifted_rig(tmp_path):
     f_fit = force(d.steps[0]['params']['suspension.friction_coefficient'],
                   fit['recalibrated'])
     assert f_fit == pytest.approx(f_true, rel=0.15)
-    assert d.explained > 0.8 and not d.partial
+    assert d.explained > 0.8
+    # the fitted level is not exact, so the gap left may exceed r_none x the noise floor
+    # (1.94 x here): flagged partial for that reason, and for no other
+    j_final = d.steps[-1]['heldout_gap_after']
+    assert d.partial == (j_final > d.thresholds['r_none'] * d.noise_floor)
+    assert all('noise floor' in x for x in d.partial_reasons), d.partial_reasons
 
 
 def test_drift_only_gives_none(tmp_path):
@@ -130,12 +135,31 @@ def test_out_of_library_is_not_passed_off():
     assert r['verdict'] == 'unexplained' or r['partial'], (r['verdict'], r['culprits'])
 
 
-def _trial(seed, index, n_effects):
+def _trial(seed, index, n_effects, out_of_library=None):
+    """Trial ``index`` of a ``gap validate`` campaign of ``seed``, by the validation's path."""
     from seat_twin.gap.validate import run_trial
 
-    return run_trial(dict(seed=seed, index=index, duration_s=60.0, p_none=0.0, effect=None,
+    return run_trial(dict(seed=seed, index=index, duration_s=60.0,
+                          p_none=0.2 if out_of_library else 0.0, effect=None,
                           n_effects=n_effects, randomise=0.1, mass_uncertainty=0.05,
-                          out_of_library=None, thresholds=None, recalibrate=True))
+                          out_of_library=out_of_library, thresholds=None, recalibrate=True))
+
+
+@pytest.mark.slow
+def test_an_imitation_that_leaves_gap_above_the_noise_floor_is_flagged_partial():
+    """A hardening spring k (1 + (z/z_h)²), z_h = 4.3 mm, imitated by a short end stop.
+
+    Trial 8 of ``gap validate --out-of-library --seed 5``. The end stop (stroke ≈ 4.6 mm)
+    explains > 80 % of the excess gap, but what it leaves is more than r_none times the
+    record's noise floor — more than any re-calibrated drift-only null left. Before the
+    noise-floor flag it was reported as an unflagged ``end_stop``.
+    """
+    r = _trial(5, 8, 1, out_of_library='random')
+    assert r['truth'] == 'ool:hardening_spring'
+    assert r['verdict'] == 'effect' and r['culprits'] == ['end_stop'], r['steps']
+    assert r['explained'] > 0.8
+    assert r['heldout_gap_after'] > 1.73 * r['noise_floor']
+    assert r['partial'] and any('noise floor' in x for x in r['partial_reasons'])
 
 
 @pytest.mark.slow

@@ -17,26 +17,35 @@ def test_an_effect_that_leaves_only_noise_is_not_partial():
     assert ex == pytest.approx(0.097 / 0.098, rel=1e-12)
 
 
-def test_a_gap_left_within_noise_terms_is_not_partial_whatever_its_ratio_to_the_floor():
-    # explained = 0.096 / 0.098 = 0.97959 (> 80 %), gap left 0.004 < j_none: not partial,
-    # although it is 2.0 x the floor (a right attribution on a drifted rig can leave that)
+def test_a_gap_left_above_r_none_times_the_floor_is_partial_though_within_j_none():
+    # explained = 0.096 / 0.098 = 0.97959 (> 80 %), gap left 0.004 < j_none, but it is
+    # 0.004 / 0.002 = 2.00 x the floor, above r_none 1.73: something may remain
     v, ex, why = decide_verdict(0.1, 0.004, 0.002, True, THR)
-    assert (v, why) == ('effect', []) and ex == pytest.approx(0.96 / 0.98, rel=1e-12)
+    assert v == 'effect' and ex == pytest.approx(0.096 / 0.098, rel=1e-12)
+    assert len(why) == 1 and '2.00 x' in why[0] and 'r_none' in why[0]
+    # 0.0034 / 0.002 = 1.70 x (< 1.73): not partial
+    assert decide_verdict(0.1, 0.0034, 0.002, True, THR)[2] == []
+    # a thresholds file without r_none flags by j_none only
+    assert decide_verdict(0.1, 0.004, 0.002, True, {'j_none': 0.038})[2] == []
 
 
 def test_too_little_explained_is_partial_or_unexplained():
-    # explained = 0.07 / 0.098 = 0.714 (< 80 %); gap left 0.03 < j_none
+    # explained = 0.07 / 0.098 = 0.714 (< 80 %); gap left 0.03 < j_none, but 15.00 x the floor
     v, ex, why = decide_verdict(0.1, 0.03, 0.002, True, THR)
-    assert v == 'effect' and ex == pytest.approx(0.07 / 0.098) and len(why) == 1
-    assert '71%' in why[0]
+    assert v == 'effect' and ex == pytest.approx(0.07 / 0.098) and len(why) == 2
+    assert '71%' in why[0] and '15.00 x' in why[1]
+    # explained = 0.07 / 0.08 = 0.875 with a floor of 0.02: gap left 0.03 = 1.5 x it, not
+    # partial; a floor of 0.025 (explained 0.07 / 0.075 = 0.933, 1.2 x): not partial either
+    assert decide_verdict(0.1, 0.03, 0.02, True, THR)[2] == []
+    assert decide_verdict(0.1, 0.03, 0.025, True, THR)[2] == []
     # explained = 0.04 / 0.098 = 0.408 (< 50 %): the effects are a partial explanation only
     v, ex, why = decide_verdict(0.1, 0.06, 0.002, True, THR)
     assert v == 'unexplained' and ex == pytest.approx(0.04 / 0.098)
 
 
 def test_a_gap_left_above_j_none_is_partial_even_when_well_explained():
-    # explained = 0.36 / 0.38 = 0.947; gap left 0.04 > j_none 0.038
-    v, _ex, why = decide_verdict(0.4, 0.04, 0.02, True, THR)
+    # explained = 0.36 / 0.375 = 0.96; gap left 0.04 > j_none 0.038 (1.6 x the floor 0.025)
+    v, _ex, why = decide_verdict(0.4, 0.04, 0.025, True, THR)
     assert v == 'effect' and len(why) == 1 and '0.0400' in why[0]
 
 

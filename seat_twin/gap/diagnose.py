@@ -31,7 +31,8 @@
    less (the attributed ones are the partial explanation) or when none passes and J₀ > j_none;
    else ``none`` (J₀ ≤ j_none and J₀ ≤ r_none × the record's noise floor). An ``effect``
    verdict is flagged ``partial`` when they explain < 80 %, its final gap is still above
-   j_none, or an effect was credited with its drift test waived.
+   j_none or above r_none × the record's noise floor, or an effect was credited with its
+   drift test waived.
 
 The diagnoser knows only the record and the nominal parameters (never the truth of a
 validation trial).
@@ -683,14 +684,20 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
         if explained < EXPLAINED_MIN:
             return 'unexplained', float(explained), reasons
         # something outside the library may remain: too little explained, or a gap left
-        # above what noise explains. (Also flagging a gap left above r_none x the noise
-        # floor was tried: a right friction attribution on a drifted rig leaves 1.94 x, so
-        # it flagged right answers; r_none is calibrated on baselines, not on attributions.)
+        # above what noise explains, absolutely (j_none) or relative to this record's noise
+        # floor (r_none: no re-calibrated drift-only null left more). A right model whose
+        # fit did not converge also leaves more (a body softening fitted 20-30 % off leaves
+        # 2.6-3.2 x the floor): the flag then says, truly, that the model is not yet at the
+        # noise (docs/gap.md, step 8, for what it flags on the validation campaigns)
         if explained < PARTIAL_BELOW:
             reasons.append(f'they explain only {explained:.0%} (< {PARTIAL_BELOW:.0%})')
         if j_final > thr['j_none']:
             reasons.append(f"the gap left ({j_final:.4f}) is above what noise explains "
                            f"({thr['j_none']:.4f})")
+        if j_floor > 0 and j_final > r_none * j_floor:
+            reasons.append(f"the gap left ({j_final:.4f}) is {j_final / j_floor:.2f} x this "
+                           f"record's noise floor ({j_floor:.4f}), above the "
+                           f"{r_none:.2f} x (r_none) that no drift-only null exceeded")
         for eff, j_h, j_drift in waived:
             reasons.append(f"re-tuning the rig's values on the held-out part reproduces it "
                            f"better ({j_drift:.4f}) than {eff} fitted on the training part "
