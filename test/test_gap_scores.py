@@ -72,3 +72,21 @@ def test_summary_counts_each_rate_with_its_interval():
     assert s['intervals_95']['culprit_accuracy'] == pytest.approx(list(_wilson(9, 10)))
     assert s['intervals_95']['ool_flagged_rate'] == pytest.approx(list(_wilson(2, 3)))
     assert [m['index'] for m in s['misses']] == [9, 11, 12, 15]
+    # effect trials: 9 right sets, none partial; 1 wrong set (nothing named), not flagged
+    assert s['counts']['right_set_partial_rate'] == [0, 9]
+    assert s['counts']['wrong_set_flagged_rate'] == [0, 1]
+
+
+def test_caveat_rates_count_partial_right_sets_and_flagged_wrong_ones():
+    results = [
+        _trial(0, ['end_stop'], 'effect', ['end_stop'], partial=True),      # right, partial
+        _trial(1, ['end_stop'], 'effect', ['end_stop']),                    # right
+        _trial(2, ['end_stop', 'seat_mass'], 'effect', ['end_stop'], partial=True),  # flagged
+        _trial(3, ['end_stop', 'seat_mass'], 'effect', ['end_stop']),       # wrong, told whole
+        _trial(4, ['seat_mass'], 'unexplained', []),                        # wrong, flagged
+        _trial(5, [], 'effect', ['seat_mass'], partial=True),               # null: not counted
+        _trial(6, [], 'unexplained', [], ool='stiction')]                   # ool: not counted
+    s = summarise(results)
+    assert s['counts']['right_set_partial_rate'] == [1, 2]
+    assert s['counts']['wrong_set_flagged_rate'] == [2, 3]
+    assert s['wrong_set_flagged_rate'] == pytest.approx(2 / 3)

@@ -197,6 +197,9 @@ def _validation_text(s: dict) -> str:
                  f"{_rate_text(s, 'ool_flagged_rate')} (target >= 80 %), unexplained "
                  f"{_rate_text(s, 'ool_unexplained_rate')}")
     if s['single_trials'] + s['double_trials']:
+        L.append(f"  caveats (effect trials): right set flagged partial "
+                 f"{_rate_text(s, 'right_set_partial_rate')}; wrong set flagged partial or "
+                 f"unexplained {_rate_text(s, 'wrong_set_flagged_rate')}")
         L.append(f"  median held-out gap reduction (effect trials) "
                  f"{_pct(s['median_heldout_reduction'])} (target >= 80 %)")
     L.append(f"  median diagnosis time {s['median_diagnose_s']:.1f} s (max "

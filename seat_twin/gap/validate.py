@@ -181,8 +181,10 @@ def summarise(results: list[dict]) -> dict:
         and nothing extra), ``set_accuracy`` / ``first_culprit_accuracy`` (double),
         ``false_alarm_rate`` (none: an effect named), ``none_unexplained_rate``,
         ``ool_flagged_rate`` (``unexplained`` or a partial effect), ``ool_unexplained_rate``,
-        ``median_heldout_reduction`` (effect trials: 1 − J_final/J₀ of the attributed
-        model), the confusion matrix of the first culprit, and the misses (each with what
+        ``right_set_partial_rate`` / ``wrong_set_flagged_rate`` (effect trials whose set is
+        right and yet flagged partial / whose set is wrong and flagged partial or
+        ``unexplained``), ``median_heldout_reduction`` (effect trials: 1 − J_final/J₀ of the
+        attributed model), the confusion matrix of the first culprit, and the misses (each with what
         re-tuning the rig's values leaves of its effects, ``gaps_after_retuning``). Every
         rate also has its ``counts`` [successes, trials] and its Wilson 95 % interval
         (``intervals_95``, :func:`rate_interval`).
@@ -207,6 +209,8 @@ def summarise(results: list[dict]) -> dict:
         confusion.setdefault(r['truth'], {})
         confusion[r['truth']][r['predicted']] = confusion[r['truth']].get(r['predicted'], 0) + 1
     eff = single + double
+    eff_right = [r for r in eff if set_ok(r)]
+    eff_wrong = [r for r in eff if not set_ok(r)]
     red = [r['reduction_attributed'] for r in eff]
     misses = [r for r in results if
               (kind(r) in ('single', 'double') and not set_ok(r))
@@ -223,6 +227,12 @@ def summarise(results: list[dict]) -> dict:
         'ool_flagged_rate': (sum(r['verdict'] == 'unexplained' or r['partial'] for r in ool),
                              len(ool)),
         'ool_unexplained_rate': (sum(r['verdict'] == 'unexplained' for r in ool), len(ool)),
+        # what the caveats are worth on effect trials: how often a right set still carries
+        # the partial flag, and how often a wrong one (an effect missed or extra, nothing
+        # named) is flagged partial or unexplained rather than told as the whole answer
+        'right_set_partial_rate': (sum(r['partial'] for r in eff_right), len(eff_right)),
+        'wrong_set_flagged_rate': (sum(r['verdict'] == 'unexplained' or r['partial']
+                                       for r in eff_wrong), len(eff_wrong)),
     }
     out = {'trials': len(results), 'single_trials': len(single),
            'double_trials': len(double), 'null_trials': len(null), 'ool_trials': len(ool),
