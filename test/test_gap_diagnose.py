@@ -126,11 +126,7 @@ def test_out_of_library_is_not_passed_off():
     Trial 22 of ``gap validate --out-of-library --seed 5`` (the validation's own path:
     written as a bag, read back, diagnosed from the nominal parameters file).
     """
-    from seat_twin.gap.validate import run_trial
-
-    r = run_trial(dict(seed=5, index=22, duration_s=60.0, p_none=0.2, effect=None,
-                       n_effects=1, randomise=0.1, mass_uncertainty=0.05,
-                       out_of_library='random', thresholds=None, recalibrate=True))
+    r = _trial(5, 22, 1, out_of_library='random')
     assert r['truth'] == 'ool:saturating_damper'
     assert r['verdict'] == 'unexplained' or r['partial'], (r['verdict'], r['culprits'])
 

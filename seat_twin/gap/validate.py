@@ -203,6 +203,9 @@ def summarise(results: list[dict]) -> dict:
 
     def set_ok(r):
         return r['verdict'] == 'effect' and sorted(r['culprits']) == sorted(r['truth_effects'])
+
+    def flagged(r):     # not told as the whole answer: unexplained, or an effect flagged partial
+        return r['verdict'] == 'unexplained' or r['partial']
     rows = [r for r in results if kind(r) in ('single', 'double', 'none')]
     confusion: dict = {}
     for r in rows:
@@ -215,7 +218,7 @@ def summarise(results: list[dict]) -> dict:
     misses = [r for r in results if
               (kind(r) in ('single', 'double') and not set_ok(r))
               or (kind(r) == 'none' and r['verdict'] != 'none')
-              or (kind(r) == 'ool' and not (r['verdict'] == 'unexplained' or r['partial']))]
+              or (kind(r) == 'ool' and not flagged(r))]
     # every rate as (successes, trials): the rate, its count and its 95 % interval
     counts = {
         'culprit_accuracy': (sum(map(first_ok, single)), len(single)),
@@ -224,15 +227,13 @@ def summarise(results: list[dict]) -> dict:
         'first_culprit_accuracy': (sum(map(first_ok, double)), len(double)),
         'false_alarm_rate': (sum(r['verdict'] == 'effect' for r in null), len(null)),
         'none_unexplained_rate': (sum(r['verdict'] == 'unexplained' for r in null), len(null)),
-        'ool_flagged_rate': (sum(r['verdict'] == 'unexplained' or r['partial'] for r in ool),
-                             len(ool)),
+        'ool_flagged_rate': (sum(map(flagged, ool)), len(ool)),
         'ool_unexplained_rate': (sum(r['verdict'] == 'unexplained' for r in ool), len(ool)),
         # what the caveats are worth on effect trials: how often a right set still carries
         # the partial flag, and how often a wrong one (an effect missed or extra, nothing
         # named) is flagged partial or unexplained rather than told as the whole answer
         'right_set_partial_rate': (sum(r['partial'] for r in eff_right), len(eff_right)),
-        'wrong_set_flagged_rate': (sum(r['verdict'] == 'unexplained' or r['partial']
-                                       for r in eff_wrong), len(eff_wrong)),
+        'wrong_set_flagged_rate': (sum(map(flagged, eff_wrong)), len(eff_wrong)),
     }
     out = {'trials': len(results), 'single_trials': len(single),
            'double_trials': len(double), 'null_trials': len(null), 'ool_trials': len(ool),
