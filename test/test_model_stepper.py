@@ -435,3 +435,13 @@ def test_non_finite_sample_is_rejected_with_its_index():
         st.step([0.0, float('inf')])
     with pytest.raises(SignalError, match='1-D'):
         st.step(np.zeros((3, 2)))
+
+
+def test_stepper_kernel_releases_the_gil():
+    """The per-chunk kernel is compiled to run without the GIL.
+
+    It holds no Python object, so the gap diagnosis's candidate fits run on several threads
+    and a live node's other callbacks are not held up while it integrates.
+    """
+    from seat_twin.model import stepper
+    assert stepper._run.targetoptions.get('nogil') is True

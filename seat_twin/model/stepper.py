@@ -477,11 +477,14 @@ def _output(W, af, P, stuck, s, es, out, stuck_out, es_out, i, k1_valid):
     es_out[i] = es
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _run(a, P, S, W, out, stuck_out, es_out, nsub, T):
     """Advance the stepper over samples ``a``.
 
-    Returns -1, or the index of the first non-finite sample (state untouched).
+    Returns -1, or the index of the first non-finite sample (state untouched). It touches
+    only its array arguments, so it releases the GIL: independent steppers (the gap
+    diagnosis's candidate fits) run on several cores from threads, and a live node's other
+    callbacks are not held up while it integrates.
     """
     n = a.shape[0]
     for i in range(n):
