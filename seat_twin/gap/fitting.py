@@ -6,9 +6,10 @@ they share:
 
 - :class:`FitContext`: the training part of the record, decimated to at most
   :data:`FIT_FS_MAX_HZ` and cut into at most :data:`FIT_MAX_S` of chunks, with a cache of
-  simulations and the gap J of an augmentation (mean over channels of the normalised
-  mean-square error, each channel's residual taken about its mean so that a sensor's DC
-  offset is not a gap);
+  simulations (:class:`SimCache`, shared by its :meth:`~FitContext.fork` copies, so that
+  candidates can be fitted from several threads) and the gap J of an augmentation (mean
+  over channels of the normalised mean-square error, each channel's residual taken about
+  its mean so that a sensor's DC offset is not a gap);
 - :func:`fit_scalar`: coarse grid, then bounded scalar minimisation (the objective is
   non-smooth in stroke, friction and delay);
 - the *nuisance set* (:data:`NUISANCE`): log-multipliers of the stiffnesses and dampings that
@@ -19,7 +20,9 @@ they share:
 """
 from __future__ import annotations
 
+import dataclasses
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -56,6 +59,42 @@ class Chunk:
     skip: int
 
 
+class SimCache:
+    """Bounded cache of chunk simulations, keyed by an augmentation's mechanical key.
+
+    Safe to share between threads: the dictionary is only touched under a lock, while the
+    simulation itself runs outside it (the stepper releases the GIL). Two threads that miss
+    the same key both simulate it; both results are equal, so which one is kept does not
+    matter, and both runs are counted.
+
+    Attributes
+    ----------
+    size : int
+        Entries kept (first in, first out): bounded memory on long records.
+    runs : int
+        Simulations run (each a set of chunks) since the cache was made.
+    """
+
+    def __init__(self, size: int = 64):
+        self.size = size
+        self.runs = 0
+        self._entries: dict = {}
+        self._lock = threading.Lock()
+
+    def get(self, key):
+        """Return the cached simulation of ``key``, or None."""
+        with self._lock:
+            return self._entries.get(key)
+
+    def put(self, key, value) -> None:
+        """Store the simulation ``value`` of ``key`` (evicting the oldest beyond :attr:`size`)."""
+        with self._lock:
+            self._entries[key] = value
+            self.runs += 1
+            while len(self._entries) > self.size:
+                self._entries.pop(next(iter(self._entries)))
+
+
 @dataclass
 class FitContext:
     """Training data for the fits: decimated chunks and a cache of simulations.
@@ -78,8 +117,8 @@ class FitContext:
         effects already attributed (sequential attribution).
     fixed : frozenset
         Flat parameters set by the effects already attributed: no longer nuisance.
-    n_evals : int
-        Simulations run so far.
+    cache : SimCache
+        Simulations of the chunks, shared with the context's :meth:`fork` copies.
     """
 
     nominal: TwinParams
@@ -90,8 +129,20 @@ class FitContext:
     has_z: bool
     base: Augmentation = field(default_factory=Augmentation)
     fixed: frozenset = frozenset()
-    n_evals: int = 0
-    _cache: dict = field(default_factory=dict)
+    cache: SimCache = field(default_factory=SimCache)
+
+    @property
+    def n_evals(self) -> int:
+        """Simulations run so far (by this context and its forks)."""
+        return self.cache.runs
+
+    def fork(self, base: Augmentation | None = None) -> FitContext:
+        """Return a copy fitted on top of ``base`` (default the same), sharing the data and cache.
+
+        A fit changes nothing of the context it is given, so each thread of a parallel
+        search takes its own fork; the chunks and the simulation cache are shared.
+        """
+        return dataclasses.replace(self, base=self.base if base is None else base)
 
     @property
     def nuisance(self) -> dict:
@@ -106,15 +157,13 @@ class FitContext:
     def sims(self, aug: Augmentation) -> list[dict]:
         """Return the simulated channels of each chunk for ``aug`` (cached by mechanical key)."""
         key = aug.mechanical
-        if key not in self._cache:
+        out = self.cache.get(key)
+        if out is None:
             p = aug.params(self.nominal)
-            self._cache[key] = [simulate_channels(p, ch.floor_x, self.fs_hz, self.names,
-                                                  ch.floor_z, aug.vertical_gamma)
-                                for ch in self.chunks]
-            self.n_evals += 1
-            if len(self._cache) > 64:   # bounded memory on long records
-                self._cache.pop(next(iter(self._cache)))
-        return self._cache[key]
+            out = [simulate_channels(p, ch.floor_x, self.fs_hz, self.names, ch.floor_z,
+                                     aug.vertical_gamma) for ch in self.chunks]
+            self.cache.put(key, out)
+        return out
 
     def residual_of(self, outs: list[dict]) -> np.ndarray:
         """Concatenated normalised residual of simulated outputs ``outs`` (one per chunk).
@@ -508,14 +557,10 @@ def refit_jointly(ctx: FitContext, fit: Fit, effect: Effect, max_nfev: int = 4) 
     nuis0 = ctx.nuisance
     free = set(NUISANCE) - set(ctx.fixed)
     if nuis0:
-        old = ctx.base
-        ctx.base = old.without(free)
-        try:
-            fit_nom = effect.fit(ctx)
-        finally:
-            ctx.base = old
+        configured = ctx.base.without(free)
+        fit_nom = effect.fit(ctx.fork(base=configured))
         if fit_nom is not None:
-            starts.append((old.without(free), fit_nom))
+            starts.append((configured, fit_nom))
     cont = [p for p in effect.parameters if p.continuous]
     best, best_j = fit, fit.train_j
     for base0, f0 in starts:
@@ -564,7 +609,8 @@ def values_of(aug: Augmentation, names) -> dict[str, Any]:
     return {n: aug.overrides[n] for n in names if n in aug.overrides}
 
 
-__all__ = ['FitContext', 'Chunk', 'build_context', 'fit_scalar', 'clip', 'NUISANCE', 'MASSES',
+__all__ = ['FitContext', 'SimCache', 'Chunk', 'build_context', 'fit_scalar', 'clip', 'NUISANCE',
+           'MASSES',
            'active_nuisance', 'calibrate_nuisance', 'Param', 'Fit', 'Effect',
            'refit_jointly', 'values_of', 'decimation_factor', 'FIT_FS_MAX_HZ', 'FIT_MAX_S',
            'WARMUP_S', 'RATE_TOLERANCE']
