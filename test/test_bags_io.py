@@ -252,3 +252,27 @@ def test_bag_info_counts_rates_and_gaps(tmp_path):
     assert info['storage'] == 'mcap' and info['metadata'] == {'synthesised': True}
     assert info['message_count'] == 1100
     assert os.path.isdir(tmp_path / 'b')
+
+
+def test_bag_topics_lists_bag_info_topics_without_reading_messages(tmp_path, monkeypatch):
+    io.write_bag(tmp_path / 'b', {'/a': ('AccelStamped', _stamps(300), np.zeros(300)),
+                                  '/w': ('WrenchStamped', _stamps(30, 20_000_000),
+                                         np.zeros(30))}, {})
+    expected = {d['topic']: d['type'] for d in io.bag_info(tmp_path / 'b')['topics']}
+
+    from seat_twin.bags import storage
+    real_open = storage.open_bag
+
+    def open_without_messages(path):
+        reader, check = real_open(path)
+
+        def no_messages(*_a, **_k):
+            raise AssertionError('bag_topics read a message')
+        reader.messages = no_messages
+        return reader, check
+
+    monkeypatch.setattr(storage, 'open_bag', open_without_messages)
+    assert io.bag_topics(tmp_path / 'b') == expected == {
+        '/a': 'geometry_msgs/msg/AccelStamped', '/w': 'geometry_msgs/msg/WrenchStamped'}
+    with pytest.raises(BagError, match='does not exist'):
+        io.bag_topics(tmp_path / 'nope')

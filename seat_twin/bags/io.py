@@ -320,6 +320,30 @@ def open_reader(path: str | Path):
     return open_bag(path)[0]
 
 
+def bag_topics(path: str | Path) -> dict[str, str]:
+    """Return topic -> message type of a bag, from its connections (no message is read).
+
+    What :func:`bag_info` lists under ``topics``, without reading the messages: a topic
+    that has a connection but no message is listed too (reading it then gives an empty
+    series). Several types on one topic are joined by commas, as in :func:`bag_info`.
+
+    Raises
+    ------
+    BagError
+        Missing path, or nothing readable (names the file and the fix).
+    """
+    from seat_twin.bags.storage import open_bag
+
+    reader, _check = open_bag(path)
+    try:
+        types: dict[str, set[str]] = {}
+        for c in reader.connections:
+            types.setdefault(c.topic, set()).add(c.msgtype)
+    finally:
+        reader.close()
+    return {t: ','.join(sorted(v)) for t, v in sorted(types.items())}
+
+
 def _topics_present(reader) -> str:
     items = sorted({(c.topic, c.msgtype) for c in reader.connections})
     return ', '.join(f'{t} [{m}]' for t, m in items) or '(none)'
@@ -863,6 +887,7 @@ def write_series(path: str | Path, topic: str, msgtype: str, t_ns: np.ndarray,
 
 __all__ = [
     'ACCEL_STAMPED', 'IMU', 'VECTOR3_STAMPED', 'WRENCH_STAMPED', 'SUPPORTED_TYPES',
-    'Series', 'read_series', 'read_many', 'read_metadata', 'bag_info', 'open_reader',
+    'Series', 'read_series', 'read_many', 'read_metadata', 'bag_info', 'bag_topics',
+    'open_reader',
     'write_bag', 'write_series', 'resolve_field', 'normalize_msgtype', 'resample',
 ]

@@ -224,15 +224,14 @@ def load_rig_bag(path: str | Path, topics: dict[str, tuple[str, str]] | None = N
         Channels of different lengths, rates or stamps, or unusable values (names the topic
         and sample).
     """
-    from seat_twin.bags.io import bag_info, read_many
+    from seat_twin.bags.io import bag_topics, read_many
 
     topics = topics or TOPIC_MAPS['rig']
     floor_topic, floor_field = topics['floor']
     path = str(path)
     if not Path(path).exists():
         raise BagError(f'rig bag {path!r} does not exist')
-    info = bag_info(path)
-    present = {t['topic']: t for t in info['topics']}
+    present = bag_topics(path)   # from the connections: the messages are read once, below
     if floor_topic not in present:
         hint = ''
         if '/excitation' in present and floor_topic != '/excitation':
