@@ -97,6 +97,13 @@ def test_simulate_bag_read_with_the_twin_map(sim_bag, capsys, tmp_path):
     assert json.loads(capsys.readouterr().out)['thresholds_file'] == str(mine)
 
 
+def test_threads_must_be_positive(sim_bag, capsys):
+    assert main(['gap', '--bag', str(sim_bag), '--topic-map', 'twin', '--threads', '0',
+                 '--no-progress']) == 2
+    err = capsys.readouterr().err
+    assert '--threads' in err and '>= 1' in err
+
+
 def test_map_one_channel(sim_bag, capsys, tmp_path):
     """Read one channel from another topic with --map.
 

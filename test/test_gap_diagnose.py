@@ -15,6 +15,8 @@ read back, as ``seat-twin gap`` does.
   reported as unexplained or partial, the effect most confounded with the masses (M0), and
   a drift-only bag at σ = 0.2.
 """
+import json
+
 import numpy as np
 import pytest
 
@@ -61,14 +63,23 @@ def test_each_effect_is_named(tmp_path, effect):
 DRIFT = dict(mass_uncertainty=0.05, imperfections=True)
 
 
+def _without_timing(d):
+    js = d.full_json()
+    js.pop('timing_s')
+    return json.dumps(js, sort_keys=True)
+
+
 def test_friction_on_drifted_rig(tmp_path):
     """Default pipeline: nuisance re-calibrated, friction named, its level recovered."""
     # seed 8: friction lowered to μ 0.030 with the travel recorded. (With μ raised until the
     # slide never slips on the training part — seed 7, μ 0.18 — only a lower bound of μ is
     # identifiable: every higher value gives the same record.)
     rec, trial = _bag(tmp_path, 'slide_friction', 8, randomise=0.1, **DRIFT)
-    d = diagnose(rec, TwinParams(), progress=False)
+    d = diagnose(rec, TwinParams(), progress=False, threads=2)
     _check_named(d, trial, 'slide_friction')
+    # candidates fitted on two threads: the same diagnosis, to the last digit, as serially
+    serial = diagnose(rec, TwinParams(), progress=False, threads=1)
+    assert _without_timing(d) == _without_timing(serial)
     p = TwinParams()
 
     def force(mu, mult):     # the friction force μ g (M0 + M1 + M2) is what acts

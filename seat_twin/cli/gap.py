@@ -1,7 +1,7 @@
 """``seat-twin gap``: sim-to-real gap diagnosis of a rig bag, and its validation.
 
 ``seat-twin gap --bag PATH [--params FILE] [-p NAME=VALUE] [--holdout 0.3] [--topic-map twin]
-[--map CH=TOPIC] [--thresholds FILE] [--max-effects 3] [--report DIR] [--json]``
+[--map CH=TOPIC] [--thresholds FILE] [--max-effects 3] [--report DIR] [--json] [--threads N]``
     where the twin disagrees with the rig, which unmodelled effects explain it (attributed
     one after the other), how far the held-out gap shrinks. Summary on stdout (on stderr
     with ``--json``, which prints one JSON object on stdout). Thin shell over
@@ -18,12 +18,13 @@ from __future__ import annotations
 
 import sys
 
+from seat_twin.campaign import DEFAULT_WORKERS
 from seat_twin.cli._common import add_params_options, params_from_args
 
 #: core quantity -> command-line option (for error messages)
 OPTION_FOR = {'holdout': '--holdout', 'thresholds': '--thresholds', 'map': '--map',
               'topic_map': '--topic-map', 'max_effects': '--max-effects',
-              'workers': '--workers'}
+              'workers': '--workers', 'threads': '--threads'}
 
 
 def register(subparsers) -> None:
@@ -61,6 +62,9 @@ def register(subparsers) -> None:
     p.add_argument('--no-recalibrate', action='store_true',
                    help='do not re-calibrate the nuisance set (suspension/body stiffness and '
                         'damping) before testing the effects')
+    p.add_argument('--threads', type=int, default=DEFAULT_WORKERS, metavar='N',
+                   help='fit and score the candidates on N threads (default: the cores, '
+                        f'{DEFAULT_WORKERS} here); the answer does not depend on it')
     p.add_argument('--no-progress', action='store_true', help='no progress bar')
     p.set_defaults(func=run, option_for=OPTION_FOR)
     sub = p.add_subparsers(dest='gap_command', metavar='{validate}')
@@ -144,7 +148,7 @@ def run(args) -> int:
     record = load_rig_bag(args.bag, topics)
     d = diagnose(record, nominal, holdout=args.holdout, progress=not args.no_progress,
                  recalibrate=not args.no_recalibrate, thresholds=thr,
-                 max_effects=args.max_effects)
+                 max_effects=args.max_effects, threads=args.threads)
     text = summary(d)
     if args.report:
         files = write_report(d, record, args.report)

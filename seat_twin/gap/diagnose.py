@@ -43,9 +43,10 @@ import json
 import math
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -288,10 +289,24 @@ def _multipliers(nominal: TwinParams, nuis: dict) -> dict:
     return {k: v / float(getattr(nominal, k.replace('.', '_'))) for k, v in nuis.items()}
 
 
+def _ordered_map(fn: Callable, items: Iterable, pool: ThreadPoolExecutor | None) -> Iterator:
+    """Yield ``fn(item)`` for each item, in order; on ``pool``'s threads when one is given.
+
+    The candidates' fits are independent and the stepper releases the GIL, so they run side
+    by side; results come back in the serial order, so the diagnosis is the same whatever the
+    number of threads.
+    """
+    items = list(items)
+    if pool is None:
+        return map(fn, items)
+    return pool.map(fn, items)
+
+
 def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
              progress: bool = True, thresholds: dict | None = None,
              effects: tuple[str, ...] = EFFECTS, seed: int = 0,
-             recalibrate: bool = True, max_effects: int = MAX_EFFECTS) -> Diagnosis:
+             recalibrate: bool = True, max_effects: int = MAX_EFFECTS,
+             threads: int = 1) -> Diagnosis:
     """Diagnose the gap between ``record`` and the ``nominal`` twin.
 
     Parameters
@@ -317,6 +332,11 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
         the re-calibrated baseline.
     max_effects : int
         At most this many effects attributed (1: the single-effect diagnosis).
+    threads : int
+        Candidates fitted and scored side by side on this many threads (1: serially). The
+        result does not depend on it (BLAS is held to one thread either way, as in a
+        campaign's workers); a campaign, which runs trials side by side in processes
+        already, keeps 1.
 
     Returns
     -------
@@ -329,13 +349,34 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
     SignalError
         Record too short for the held-out part.
     """
-    t_start = time.perf_counter()
     if not (0.1 <= holdout <= 0.6):
         raise ParameterError(f'holdout {holdout} must be within 0.1-0.6 (fraction of the '
                              f'record kept for scoring)', quantity='holdout')
     if max_effects < 1:
         raise ParameterError(f'max_effects must be >= 1, got {max_effects}',
                              quantity='max_effects')
+    if not (isinstance(threads, int) and threads >= 1):
+        raise ParameterError(f'threads must be an integer >= 1, got {threads!r}',
+                             quantity='threads')
+    from threadpoolctl import threadpool_limits
+
+    pool = ThreadPoolExecutor(threads, thread_name_prefix='gap-fit') if threads > 1 else None
+    # single-threaded BLAS, as in a campaign's workers: the same numbers whatever ``threads``
+    # (a threaded BLAS sums in another order), and no BLAS threads competing with the fits'
+    # threads (on a 10-minute record the joint refits took 58 s on two threads with a
+    # threaded BLAS, 36 s with a single-threaded one)
+    try:
+        with threadpool_limits(limits=1):
+            return _diagnose(record, nominal, holdout, progress, thresholds, effects, seed,
+                             recalibrate, max_effects, pool)
+    finally:
+        if pool is not None:
+            pool.shutdown()
+
+
+def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, recalibrate,
+              max_effects, pool) -> Diagnosis:
+    t_start = time.perf_counter()
     unknown = [e for e in effects if e not in REGISTRY]
     if unknown:
         raise ParameterError(f'unknown effect(s) {unknown}; known: {list(EFFECTS)}',
@@ -445,11 +486,13 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
             prev = [r['effect'] for r in rankings[-1] if r['effect'] in remaining]
             remaining = prev[:LATER_CANDIDATES] + [
                 e for e in prev[LATER_CANDIDATES:] if REGISTRY[e].structural]
-        for eff in remaining:
+        def fit_one(eff):
             try:
-                f = REGISTRY[eff].fit(ctx)
+                return REGISTRY[eff].fit(ctx.fork())
             except ParameterError:
-                f = None   # the augmentation cannot be built on this configuration
+                return None   # the augmentation cannot be built on this configuration
+
+        for eff, f in zip(remaining, _ordered_map(fit_one, remaining, pool), strict=True):
             if f is not None:
                 fits[eff] = f
             tick(f'step {k + 1}: {eff}')
@@ -463,16 +506,22 @@ def diagnose(record: RigRecord, nominal: TwinParams, holdout: float = 0.3, *,
             contenders = order_j[:JOINT_REFIT if k == 0 else JOINT_REFIT_LATER]
             contenders += [e for e in order_j if REGISTRY[e].structural
                            and e not in contenders]
-            for eff in contenders:
+
+            def refit_one(eff, fits=fits):
                 try:
-                    fits[eff] = refit_jointly(ctx, fits[eff], REGISTRY[eff])
+                    return refit_jointly(ctx.fork(), fits[eff], REGISTRY[eff])
                 except ParameterError:
-                    pass
+                    return fits[eff]
+
+            # the structural ones first: with two starts and twice the budget they are the
+            # longest, and a thread pool that starts them first ends sooner
+            contenders.sort(key=lambda e: not REGISTRY[e].structural)
+            fits.update(zip(contenders, _ordered_map(refit_one, contenders, pool), strict=True))
         # score on the held-out part
         sq = {'current': sq_cur}
-        step_preds = {}
-        for eff, f in fits.items():
-            step_preds[eff] = pred(f.augmentation)
+        step_preds = dict(zip(fits, _ordered_map(lambda f: pred(f.augmentation),
+                                                 fits.values(), pool), strict=True))
+        for eff in fits:
             sq[eff] = _sq(meas_h, step_preds[eff], hold, scales)
         boot, order = block_bootstrap(sq, fs, seed=seed + k)
         cand = [c for c in order if c != 'current']
