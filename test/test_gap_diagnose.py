@@ -53,6 +53,21 @@ def _check_named(d, trial, effect):
     assert js['thresholds_file']
 
 
+def test_blind_spot_reported_without_the_seat_frame_channel(tmp_path):
+    """A record without seat_frame_accel says a footrest is not tested, in JSON and summary."""
+    from seat_twin.gap.report import summary
+
+    effects = ('sensor_gain', 'feet_on_footrest')
+    for channels, expected in ((['seat_accel', 'travel', 'seat_pan_force'], ['feet_on_footrest']),
+                               (['seat_frame_accel', 'seat_accel', 'travel'], [])):
+        trial = make_trial(np.random.default_rng([7, 0]), TwinParams(), DURATION_S, effect='none',
+                           fs_hz=FS_HZ, channels=channels)
+        d = diagnose(trial.record, TwinParams(), progress=False, recalibrate=False,
+                     max_effects=1, effects=effects)
+        assert [b['effect'] for b in d.to_json()['blind_spots']] == expected
+        assert ('BLIND SPOT: feet_on_footrest' in summary(d)) == bool(expected)
+
+
 @pytest.mark.parametrize('effect', EFFECTS)
 def test_each_effect_is_named(tmp_path, effect):
     rec, trial = _bag(tmp_path, effect, 7, randomise=0.0)

@@ -87,3 +87,18 @@ def test_an_effect_credited_with_its_drift_test_waived_makes_the_verdict_partial
     # explained below 50 %: unexplained, the waiver does not rescue it
     assert decide_verdict(0.0788, 0.05, 0.0057, True, THR,
                           waived=[('damper_asymmetry', 0.05, 0.0099)])[0] == 'unexplained'
+
+
+def test_a_footrest_without_the_seat_frame_channel_is_a_blind_spot():
+    from seat_twin.gap.diagnose import blind_spots
+    from seat_twin.gap.effects import EFFECTS
+
+    without = [c for c in ('seat_accel', 'travel', 'seat_pan_force')]
+    spots = blind_spots(EFFECTS, [], without)
+    assert [b['effect'] for b in spots] == ['feet_on_footrest']
+    assert spots[0]['missing'] == ['seat_frame_accel']
+    assert 'no evidence' in spots[0]['reason']
+    # recorded, or attributed anyway, or not searched: no blind spot
+    assert blind_spots(EFFECTS, [], without + ['seat_frame_accel']) == []
+    assert blind_spots(EFFECTS, ['feet_on_footrest'], without) == []
+    assert blind_spots([e for e in EFFECTS if e != 'feet_on_footrest'], [], without) == []

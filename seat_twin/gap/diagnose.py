@@ -182,6 +182,7 @@ class Diagnosis:
     fits: dict = field(default_factory=dict, repr=False)      # effect -> Fit (first step)
     predictions: dict = field(default_factory=dict, repr=False)  # model -> channels
     split: int = 0
+    blind_spots: list[dict] = field(default_factory=list)   # see :func:`blind_spots`
 
     @property
     def culprits(self) -> list[str]:
@@ -212,6 +213,7 @@ class Diagnosis:
                 'heldout_gap_noise_floor': self.noise_floor,
                 'partial_explanation': (self.culprits if self.verdict == 'unexplained'
                                         else []),
+                'blind_spots': self.blind_spots,
                 'ranking': [{k: r[k] for k in keys} for r in self.ranking],
                 'where': self.where,
                 'thresholds_file': self.thresholds.get('file')}
@@ -645,10 +647,43 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
                 'train_s': split / fs, 'heldout_s': n_hold / fs, 'fit_fs_hz': ctx.fs_hz},
         steps=steps, rejected=rejected, explained=float(explained),
         partial=bool(partial_reasons), partial_reasons=partial_reasons,
-        rankings=rankings, fits=first_fits, predictions=preds, split=split)
+        rankings=rankings, fits=first_fits, predictions=preds, split=split,
+        blind_spots=blind_spots(effects, [s['effect'] for s in steps], names))
     if verdict == 'effect':
         d.culprit = d.culprits[0]
     return d
+
+
+def blind_spots(effects, attributed, channels) -> list[dict]:
+    """Effects the record cannot show apart from rig drift, because a channel is missing.
+
+    Parameters
+    ----------
+    effects : iterable of str
+        Effects searched.
+    attributed : iterable of str
+        Effects the diagnosis attributed (they are not blind spots: the record showed them).
+    channels : iterable of str
+        Rig channels the record holds.
+
+    Returns
+    -------
+    list of dict
+        One ``{'effect', 'missing', 'reason'}`` per searched, unattributed effect whose
+        :attr:`~seat_twin.gap.fitting.Effect.needs` are not all recorded: its absence from
+        the verdict is no evidence that it is absent from the rig.
+    """
+    have, named = set(channels), set(attributed)
+    out = []
+    for e in effects:
+        missing = [c for c in REGISTRY[e].needs if c not in have]
+        if missing and e not in named:
+            out.append({'effect': e, 'missing': missing,
+                        'reason': f"without {', '.join(missing)} the re-calibration of the "
+                                  f"rig's stiffness, damping and masses absorbs it "
+                                  f"({REGISTRY[e].summary}): not attributing it is no "
+                                  f"evidence that it is absent"})
+    return out
 
 
 def drift_test(heldout_gap: float, drift_refit_gap: float, reduction: float, *,
@@ -839,6 +874,6 @@ def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:
     return score(rest)
 
 
-__all__ = ['Diagnosis', 'diagnose', 'decide_verdict', 'drift_test', 'effect_sizes',
+__all__ = ['Diagnosis', 'diagnose', 'decide_verdict', 'drift_test', 'effect_sizes', 'blind_spots',
            'load_thresholds', 'store_thresholds', 'G_CLEAR_MIN', 'block_bootstrap',
            'THRESHOLDS_FILE', 'MAX_EFFECTS']

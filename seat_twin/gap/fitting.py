@@ -486,6 +486,10 @@ class Effect:
         ``credible(params, fs_hz) -> bool``: False when fitted values are within what the
         acquisition itself produces (e.g. a lag no longer than an anti-alias filter's); such
         a fit is ranked but never attributed.
+    needs : tuple of str
+        Rig channels without which the validation found the effect absorbed by the
+        re-calibration of the rig's values: on a record without them, not attributing it is
+        no evidence that it is absent (reported as a blind spot of the diagnosis).
     """
 
     name: str
@@ -497,6 +501,7 @@ class Effect:
     evidence: str
     structural: bool = False
     credible: Callable[[dict, float], bool] | None = None
+    needs: tuple[str, ...] = ()
 
     def is_credible(self, params: dict, fs_hz: float) -> bool:
         """Return whether fitted ``params`` may be attributed (see :attr:`credible`)."""

@@ -69,6 +69,9 @@ def summary(d) -> str:
                     f"{s['heldout_gap_drift_refit_final']:.4f}"
                     if s.get('drift_test') == 'confirmed' else '')
                  + ")")
+    for b in d.blind_spots:
+        L.append(f"  BLIND SPOT: {b['effect']}: {b['reason']}; record "
+                 f"{', '.join(b['missing'])} to test it")
     if d.rejected is not None:
         r = d.rejected
         L.append(f"  not attributed (step {r['step']}): {r['effect']} reduction "

@@ -103,6 +103,7 @@ def run_trial(task: dict, pool=None) -> dict:
         'windows': trial.info['windows'],
         'verdict': d.verdict, 'culprit': d.culprit, 'culprits': d.culprits,
         'partial': d.partial, 'partial_reasons': d.partial_reasons, 'explained': d.explained,
+        'blind_spots': [b['effect'] for b in d.blind_spots],
         'predicted': d.culprit if d.verdict == 'effect' else d.verdict,
         'steps': [{k: s.get(k) for k in ('effect', 'params', 'reduction', 'p_improves',
                                          'confidence', 'heldout_gap_before',

@@ -67,4 +67,8 @@ HANDS_ON_WHEEL = register(Effect(
 FEET_ON_FOOTREST = register(Effect(
     'feet_on_footrest', 'posture', 'feet on the footrest toggled (+ footrest mass)',
     (Param(FEET, '', continuous=False), Param(FOOT_MASS, 'kg', 0.2, 30.0, log=True)),
-    _overrides, fit_feet_on_footrest, 'mass', structural=True))
+    _overrides, fit_feet_on_footrest, 'mass', structural=True,
+    # without the seat frame's acceleration the suspension's stiffness and damping re-adjust
+    # to what a heavier lower body does to the other channels (validation: named in 8 of
+    # the 10 single-effect trials that recorded it, none of the 4 that did not)
+    needs=('seat_frame_accel',)))
