@@ -90,3 +90,19 @@ def test_caveat_rates_count_partial_right_sets_and_flagged_wrong_ones():
     assert s['counts']['right_set_partial_rate'] == [1, 2]
     assert s['counts']['wrong_set_flagged_rate'] == [2, 3]
     assert s['wrong_set_flagged_rate'] == pytest.approx(2 / 3)
+
+
+def test_unnamed_true_effects_count_those_listed_as_blind_spots():
+    t = [_trial(0, ['feet_on_footrest'], 'none', []),                       # unnamed, listed
+         _trial(1, ['feet_on_footrest'], 'none', []),                       # unnamed, not
+         _trial(2, ['slide_friction', 'feet_on_footrest'], 'effect', ['slide_friction']),
+         _trial(3, ['feet_on_footrest'], 'effect', ['feet_on_footrest']),   # named
+         _trial(4, ['end_stop'], 'unexplained', ['end_stop']),              # partial only
+         _trial(5, [], 'none', [])]                                         # null
+    t[0]['blind_spots'] = ['feet_on_footrest']
+    t[2]['blind_spots'] = ['feet_on_footrest']
+    s = summarise(t)
+    assert s['counts']['unnamed_blind_spot_rate'] == [2, 4]
+    # results stored before blind spots were reported count as not listed
+    assert summarise([_trial(0, ['end_stop'], 'none', [])])['counts'][
+        'unnamed_blind_spot_rate'] == [0, 1]

@@ -203,7 +203,9 @@ def _validation_text(s: dict) -> str:
     if s['single_trials'] + s['double_trials']:
         L.append(f"  caveats (effect trials): right set flagged partial "
                  f"{_rate_text(s, 'right_set_partial_rate')}; wrong set flagged partial or "
-                 f"unexplained {_rate_text(s, 'wrong_set_flagged_rate')}")
+                 f"unexplained {_rate_text(s, 'wrong_set_flagged_rate')}; true effects "
+                 f"left unnamed that were listed as blind spots "
+                 f"{_rate_text(s, 'unnamed_blind_spot_rate')}")
         L.append(f"  median held-out gap reduction (effect trials) "
                  f"{_pct(s['median_heldout_reduction'])} (target >= 80 %)")
     L.append(f"  median diagnosis time {s['median_diagnose_s']:.1f} s (max "
