@@ -8,7 +8,8 @@ read back, as ``seat-twin gap`` does.
   few seconds each), plus the
   default pipeline (re-calibration on) on drifted rigs (stiffness/damping σ = 0.1, masses
   ±5 %, acquisition faults): a drift-only bag gives ``none``, a friction bag names
-  ``slide_friction`` and recovers its level;
+  ``slide_friction`` and recovers its level (the same to the last digit on two threads);
+  a record without ``seat_frame_accel`` lists the footrest as a blind spot;
 - ``-m slow``: two effects attributed in order, a posture found in the second step, a
   large first-step effect credited though the held-out drift refit beats it (alone: partial;
   confirmed once the second effect is in), a saturating damper (outside the library)
