@@ -93,7 +93,7 @@ def test_a_footrest_without_the_seat_frame_channel_is_a_blind_spot():
     from seat_twin.gap.diagnose import blind_spots
     from seat_twin.gap.effects import EFFECTS
 
-    without = [c for c in ('seat_accel', 'travel', 'seat_pan_force')]
+    without = ['seat_accel', 'travel', 'seat_pan_force']
     spots = blind_spots(EFFECTS, [], without)
     assert [b['effect'] for b in spots] == ['feet_on_footrest']
     assert spots[0]['missing'] == ['seat_frame_accel']

@@ -336,17 +336,23 @@ def bag_topics(path: str | Path) -> dict[str, str]:
 
     reader, _check = open_bag(path)
     try:
-        types: dict[str, set[str]] = {}
-        for c in reader.connections:
-            types.setdefault(c.topic, set()).add(c.msgtype)
+        types = _connection_types(reader)
     finally:
         reader.close()
     return {t: ','.join(sorted(v)) for t, v in sorted(types.items())}
 
 
+def _connection_types(reader) -> dict[str, set[str]]:
+    """Topic -> the message types of its connections (an opened reader; nothing read)."""
+    types: dict[str, set[str]] = {}
+    for c in reader.connections:
+        types.setdefault(c.topic, set()).add(c.msgtype)
+    return types
+
+
 def _topics_present(reader) -> str:
-    items = sorted({(c.topic, c.msgtype) for c in reader.connections})
-    return ', '.join(f'{t} [{m}]' for t, m in items) or '(none)'
+    items = sorted(_connection_types(reader).items())
+    return ', '.join(f'{t} [{m}]' for t, ms in items for m in sorted(ms)) or '(none)'
 
 
 def _decode_slow(reader, raws: list[bytes], msgtype: str, fields: Sequence[str]):
@@ -631,12 +637,11 @@ def bag_info(path: str | Path, gap_factor: float = 2.0) -> dict[str, Any]:
     try:
         logs: dict[str, list[int]] = {}
         raws: dict[str, list[bytes]] = {}
-        types: dict[str, set[str]] = {}
+        types = _connection_types(reader)
         fmts: dict[str, set[str]] = {}
         for c in reader.connections:
             logs.setdefault(c.topic, [])
             raws.setdefault(c.topic, [])
-            types.setdefault(c.topic, set()).add(c.msgtype)
             ext = getattr(c, 'ext', None)
             fmt = getattr(ext, 'serialization_format', None) or ('ros1' if not reader.is2
                                                                  else '?')

@@ -292,13 +292,12 @@ def _multipliers(nominal: TwinParams, nuis: dict) -> dict:
 
 
 def _ordered_map(fn: Callable, items: Iterable, pool: ThreadPoolExecutor | None) -> Iterator:
-    """Yield ``fn(item)`` for each item, in order; on ``pool``'s threads when one is given.
+    """Iterate over ``fn(item)`` for each item, in order (on ``pool``'s threads if given).
 
     The candidates' fits are independent and the stepper releases the GIL, so they run side
     by side; results come back in the serial order, so the diagnosis is the same whatever the
     number of threads.
     """
-    items = list(items)
     if pool is None:
         return map(fn, items)
     return pool.map(fn, items)

@@ -615,7 +615,6 @@ def values_of(aug: Augmentation, names) -> dict[str, Any]:
 
 
 __all__ = ['FitContext', 'SimCache', 'Chunk', 'build_context', 'fit_scalar', 'clip', 'NUISANCE',
-           'MASSES',
-           'active_nuisance', 'calibrate_nuisance', 'Param', 'Fit', 'Effect',
+           'MASSES', 'active_nuisance', 'calibrate_nuisance', 'Param', 'Fit', 'Effect',
            'refit_jointly', 'values_of', 'decimation_factor', 'FIT_FS_MAX_HZ', 'FIT_MAX_S',
            'WARMUP_S', 'RATE_TOLERANCE']

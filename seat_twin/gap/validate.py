@@ -216,9 +216,9 @@ def summarise(results: list[dict]) -> dict:
     eff_right = [r for r in eff if set_ok(r)]
     eff_wrong = [r for r in eff if not set_ok(r)]
     red = [r['reduction_attributed'] for r in eff]
-    # the true effects left unnamed, each with whether the diagnosis listed it as a blind
-    # spot (a channel it needs was not recorded)
-    unnamed = [(e, e in r.get('blind_spots', ())) for r in eff for e in r['truth_effects']
+    # per true effect left unnamed: whether the diagnosis listed it as a blind spot (a
+    # channel it needs was not recorded)
+    unnamed = [e in r.get('blind_spots', ()) for r in eff for e in r['truth_effects']
                if not (r['verdict'] == 'effect' and e in r['culprits'])]
     misses = [r for r in results if
               (kind(r) in ('single', 'double') and not set_ok(r))
@@ -239,7 +239,7 @@ def summarise(results: list[dict]) -> dict:
         # named) is flagged partial or unexplained rather than told as the whole answer
         'right_set_partial_rate': (sum(r['partial'] for r in eff_right), len(eff_right)),
         'wrong_set_flagged_rate': (sum(map(flagged, eff_wrong)), len(eff_wrong)),
-        'unnamed_blind_spot_rate': (sum(b for _e, b in unnamed), len(unnamed)),
+        'unnamed_blind_spot_rate': (sum(unnamed), len(unnamed)),
     }
     out = {'trials': len(results), 'single_trials': len(single),
            'double_trials': len(double), 'null_trials': len(null), 'ool_trials': len(ool),
