@@ -299,3 +299,30 @@ def test_drop_one_contribution_of_two_effects(tmp_path):
     assert d.culprits == sorted(size, key=lambda e: -size[e])
     assert d.culprit == d.culprits[0]
     assert d.to_json()['culprits'] == d.culprits
+
+
+def test_a_footrest_absorbed_into_the_lower_body_mass_is_credited_by_the_weighing(tmp_path):
+    """Without seat_frame_accel re-calibration takes a 6.0 kg footrest into M1.
+
+    Truth: feet on the footrest with 6.01 kg on a drifted rig whose M1 is 3.8 % above the
+    configured 31 kg. The baseline moves M1 to its +15 % bound (ln 1.1618 / 0.05 = 3.0 σ of
+    the weighing), where the held-out gap cannot tell the two apart. The footrest model
+    fitted with M1 back near 31 kg is credited for the mass, with its mass within 20 % of
+    the truth's and no blind spot left.
+    """
+    rec, trial = _bag(tmp_path, 'feet_on_footrest', 2, randomise=0.1,
+                      channels=['seat_accel', 'backrest_accel', 'travel', 'seat_pan_force',
+                                'backrest_force'], **DRIFT)
+    true_mass = trial.truth['overrides']['posture.footrest_mass']
+    assert true_mass == pytest.approx(6.005, abs=1e-3)
+    d = diagnose(rec, TwinParams(), progress=False)
+    assert d.recalibrated['body.lower_mass'] > 1.1
+    assert (d.verdict, d.culprits) == ('effect', ['feet_on_footrest']), (d.steps, d.rejected)
+    step = d.steps[0]
+    assert step['drift_test'] == 'mass'
+    t = step['mass_test']['body.lower_mass']
+    assert t['z_before'] >= 2.0 and abs(t['z_after']) < 2.0
+    assert step['params']['posture.footrest_mass'] == pytest.approx(true_mass, rel=0.2)
+    assert d.to_json()['blind_spots'] == []
+    from seat_twin.gap.report import summary
+    assert 'credited for the mass it stands in for (body.lower_mass +3.0 sigma' in summary(d)

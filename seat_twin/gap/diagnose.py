@@ -54,6 +54,9 @@ from seat_twin.errors import ParameterError, SignalError
 from seat_twin.gap import where as W
 from seat_twin.gap.effects import EFFECTS, REGISTRY
 from seat_twin.gap.fitting import (
+    MASS_CREDIT_Z,
+    MASS_PRIOR_SIGMA,
+    MASSES,
     NUISANCE,
     WARMUP_S,
     Fit,
@@ -183,6 +186,8 @@ class Diagnosis:
     predictions: dict = field(default_factory=dict, repr=False)  # model -> channels
     split: int = 0
     blind_spots: list[dict] = field(default_factory=list)   # see :func:`blind_spots`
+    #: the masses of the baseline and of the final model in σ of the weighing (:func:`mass_z`)
+    mass_z: dict = field(default_factory=dict)
 
     @property
     def culprits(self) -> list[str]:
@@ -204,7 +209,8 @@ class Diagnosis:
                 'steps': [{k: s[k] for k in ('effect', 'params', 'heldout_gap_before',
                                              'heldout_gap_after', 'reduction', 'confidence',
                                              'p_improves', 'heldout_gap_drift_refit',
-                                             'heldout_gap_without',
+                                             'drift_test', 'heldout_gap_drift_refit_final',
+                                             'mass_test', 'heldout_gap_without',
                                              'heldout_contribution', 'effect_size')
                            if k in s}   # the drop-one keys: with two or more effects
                           for s in self.steps],
@@ -214,6 +220,7 @@ class Diagnosis:
                 'partial_explanation': (self.culprits if self.verdict == 'unexplained'
                                         else []),
                 'blind_spots': self.blind_spots,
+                'mass_z': self.mass_z,
                 'ranking': [{k: r[k] for k in keys} for r in self.ranking],
                 'where': self.where,
                 'thresholds_file': self.thresholds.get('file')}
@@ -562,7 +569,16 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
                                         first_step=k == 0,
                                         g_clear=thr.get('g_clear', math.inf))
         tick(f'step {k + 1}: score')
-        if not (gates and best['drift_test'] != 'failed' and best['credible']):
+        passed = gates and best['drift_test'] != 'failed' and best['credible']
+        if not passed and recalibrate:
+            # a mass the re-calibration moved beyond what weighing leaves uncertain is not
+            # drift: an effect that is that mass change, physically, is credited when it
+            # fits the held-out part better with the masses back within the weighing's error
+            alt = mass_credit(ranking, {e: fits[e].augmentation for e in fits},
+                              current, nominal, ctx.fixed, thr['p_min'])
+            if alt is not None:
+                best, passed = dict(alt, step=k + 1, drift_test='mass'), True
+        if not passed:
             rejected = best
             break
         steps.append(best)
@@ -647,10 +663,99 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
         steps=steps, rejected=rejected, explained=float(explained),
         partial=bool(partial_reasons), partial_reasons=partial_reasons,
         rankings=rankings, fits=first_fits, predictions=preds, split=split,
-        blind_spots=blind_spots(effects, [s['effect'] for s in steps], names))
+        blind_spots=blind_spots(effects, [s['effect'] for s in steps], names),
+        mass_z={'sigma': MASS_PRIOR_SIGMA, 'baseline': mass_z(base_aug, nominal),
+                'final': mass_z(current, nominal, ctx.fixed)})
     if verdict == 'effect':
         d.culprit = d.culprits[0]
     return d
+
+
+def mass_z(aug: Augmentation, nominal: TwinParams, exclude=()) -> dict[str, float]:
+    """Return each nuisance mass of ``aug`` as log(value / configured) / MASS_PRIOR_SIGMA.
+
+    Parameters
+    ----------
+    aug : Augmentation
+        A model of the diagnosis (re-calibrated values in its overrides).
+    nominal : TwinParams
+        The configured (weighed) values.
+    exclude : iterable of str
+        Masses not to report (those an attributed effect owns, e.g. ``seat.mass`` once
+        ``seat_mass`` is attributed).
+
+    Returns
+    -------
+    dict
+        ``{mass: z}`` for :data:`~seat_twin.gap.fitting.MASSES` (0 when not overridden):
+        how many of the weighing's σ (±5 %) the model's mass is from the configured one.
+    """
+    out = {}
+    for m in MASSES:
+        if m in exclude:
+            continue
+        v = aug.overrides.get(m)
+        ref = float(getattr(nominal, m.replace('.', '_')))
+        out[m] = (math.log(float(v) / ref) / MASS_PRIOR_SIGMA
+                  if v is not None and ref > 0 else 0.0)
+    return out
+
+
+def mass_credit(ranking: list[dict], models: dict[str, Augmentation], current: Augmentation,
+                nominal: TwinParams, fixed, p_min: float) -> dict | None:
+    """Return the candidate credited because the current model needs an unweighable mass.
+
+    Masses are weighed, so the re-calibration keeps them near the configured values (prior σ
+    :data:`~seat_twin.gap.fitting.MASS_PRIOR_SIGMA`, ±5 %) but may move them up to ±15 %. An
+    effect that *is* a mass change (feet on a footrest put their mass on the lower body)
+    is then absorbed: the held-out gap cannot tell "M1 16 % heavier than weighed" from "feet
+    on the footrest", only the weighed value can. When a mass of the current model is at
+    least :data:`~seat_twin.gap.fitting.MASS_CREDIT_Z` σ off, the candidate that stands in
+    for it (:attr:`~seat_twin.gap.fitting.Effect.stands_in_for`) is credited if, with every
+    mass it does not own back within MASS_CREDIT_Z σ, it still fits the held-out part better
+    than the current model (reduction > 0, P(J_h < J_before) ≥ ``p_min``): the two explain
+    the record alike, and the effect without a mass no weighing allows.
+
+    Parameters
+    ----------
+    ranking : list of dict
+        The step's ranking (sorted by held-out gap).
+    models : dict
+        Each candidate's fitted model.
+    current : Augmentation
+        The model the step started from (the re-calibrated baseline in step 1).
+    nominal : TwinParams
+        The configured values.
+    fixed : iterable of str
+        Parameters owned by effects already attributed.
+    p_min : float
+        Least P(J_h < J_before) (the thresholds').
+
+    Returns
+    -------
+    dict or None
+        The credited ranking row, with ``mass_test``: ``{mass: {'z_before', 'z_after'}}``
+        for the masses off by MASS_CREDIT_Z σ or more in the current model (``z_after``
+        None for a mass the effect owns: ``seat_mass`` *is* M0); None when no mass is that
+        far off or no candidate passes.
+    """
+    z_cur = mass_z(current, nominal, fixed)
+    off = {m for m, z in z_cur.items() if abs(z) >= MASS_CREDIT_Z - 1e-9}
+    if not off:
+        return None
+    for row in ranking:       # best held-out gap first
+        eff = REGISTRY[row['effect']]
+        if not (off & set(eff.stands_in_for)) or not row['credible']:
+            continue
+        if not (row['reduction'] > 0 and row['p_improves'] >= p_min):
+            continue
+        own = {p.name for p in eff.parameters}
+        z_new = mass_z(models[row['effect']], nominal, set(fixed) | own)
+        if any(abs(z) >= MASS_CREDIT_Z - 1e-9 for z in z_new.values()):
+            continue
+        return dict(row, mass_test={m: {'z_before': z_cur[m], 'z_after': z_new.get(m)}
+                                    for m in sorted(off)})
+    return None
 
 
 def blind_spots(effects, attributed, channels) -> list[dict]:
@@ -755,13 +860,22 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
     verdict : str
         ``effect``, ``unexplained`` or ``none``.
     explained : float
-        (J₀ − J_final) / (J₀ − j_floor), 0 when nothing is attributed.
+        (J₀ − J_final) / (J₀ − j_floor), at most 1; 1 when effects are attributed and J₀ is
+        at the noise floor already (J₀ ≤ j_floor), 0 when nothing is attributed.
     partial_reasons : list of str
         Why an ``effect`` verdict is partial (empty: it is not).
     """
     r_none = thr.get('r_none', math.inf)
     excess = j0 - j_floor
-    explained = (j0 - j_final) / excess if (attributed and excess > 0) else 0.0
+    if not attributed:
+        explained = 0.0
+    elif excess > 0:
+        # a share: a final gap below the floor's estimate explains all of the excess
+        explained = min(1.0, (j0 - j_final) / excess)
+    else:
+        # the held-out gap was at the noise floor already (an effect credited for the mass
+        # it stands in for, :func:`mass_credit`): nothing above the floor is left unexplained
+        explained = 1.0
     reasons: list[str] = []
     if attributed:
         if explained < EXPLAINED_MIN:

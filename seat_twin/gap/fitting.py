@@ -315,6 +315,11 @@ NUISANCE_BOUND = 0.6        # |log multiplier| ≤ 0.6 (×0.55 … ×1.8), stiff
 NUISANCE_PRIOR_SIGMA = 0.15  # weak prior: log-multiplier σ, stiffness and damping
 MASS_BOUND = 0.15           # |log multiplier| of a mass
 MASS_PRIOR_SIGMA = 0.05     # masses known to about ±5 %
+#: a re-calibrated mass this many MASS_PRIOR_SIGMA from the weighed value is not taken for
+#: the weighing's error (its log multiplier, about twice the ±5 % a rig knows it to): an
+#: effect that reproduces the record as well with the masses back within it is credited
+#: (:func:`seat_twin.gap.diagnose.mass_credit`)
+MASS_CREDIT_Z = 2.0
 NUISANCE_PRIOR_WEIGHT = 5e-5  # J cost of a 1-σ deviation (a twentieth of a 3 % noise floor)
 
 
@@ -490,6 +495,11 @@ class Effect:
         Rig channels without which the validation found the effect absorbed by the
         re-calibration of the rig's values: on a record without them, not attributing it is
         no evidence that it is absent (reported as a blind spot of the diagnosis).
+    stands_in_for : tuple of str
+        Masses of :data:`MASSES` whose change the effect is, physically (feet on a footrest
+        put their mass on the lower body, M1): the re-calibration can absorb the effect into
+        them, and only the weighed value tells the two apart
+        (:func:`seat_twin.gap.diagnose.mass_credit`).
     """
 
     name: str
@@ -502,6 +512,7 @@ class Effect:
     structural: bool = False
     credible: Callable[[dict, float], bool] | None = None
     needs: tuple[str, ...] = ()
+    stands_in_for: tuple[str, ...] = ()
 
     def is_credible(self, params: dict, fs_hz: float) -> bool:
         """Return whether fitted ``params`` may be attributed (see :attr:`credible`)."""
@@ -615,6 +626,7 @@ def values_of(aug: Augmentation, names) -> dict[str, Any]:
 
 
 __all__ = ['FitContext', 'SimCache', 'Chunk', 'build_context', 'fit_scalar', 'clip', 'NUISANCE',
-           'MASSES', 'active_nuisance', 'calibrate_nuisance', 'Param', 'Fit', 'Effect',
+           'MASSES', 'MASS_PRIOR_SIGMA', 'MASS_CREDIT_Z', 'active_nuisance',
+           'calibrate_nuisance', 'Param', 'Fit', 'Effect',
            'refit_jointly', 'values_of', 'decimation_factor', 'FIT_FS_MAX_HZ', 'FIT_MAX_S',
            'WARMUP_S', 'RATE_TOLERANCE']

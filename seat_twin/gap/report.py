@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from seat_twin.gap.fitting import MASS_PRIOR_SIGMA
 from seat_twin.jsonio import dumps
 
 
@@ -19,6 +20,17 @@ def _params_text(params: dict) -> str:
     for k, v in params.items():
         out.append(f'{k}={v:.4g}' if isinstance(v, float) else f'{k}={v}')
     return ', '.join(out)
+
+
+def _mass_text(step: dict) -> str:
+    """How far the masses of a step credited by the mass test were from the weighed ones."""
+    out = []
+    for m, t in step['mass_test'].items():
+        after = ('it is that mass' if t['z_after'] is None
+                 else f"{t['z_after']:+.1f} sigma with it")
+        out.append(f"{m} {t['z_before']:+.1f} sigma of the weighing (+-"
+                   f"{MASS_PRIOR_SIGMA:.0%}) without it, {after}")
+    return '; '.join(out)
 
 
 def summary(d) -> str:
@@ -68,6 +80,8 @@ def summary(d) -> str:
                     f"{thr['g_clear']:.0%}), beaten by the final model: without it "
                     f"{s['heldout_gap_drift_refit_final']:.4f}"
                     if s.get('drift_test') == 'confirmed' else '')
+                 + (", not beaten: credited for the mass it stands in for (" + _mass_text(s)
+                    + ")" if s.get('drift_test') == 'mass' else '')
                  + ")")
     for b in d.blind_spots:
         L.append(f"  BLIND SPOT: {b['effect']}: {b['reason']}; record "

@@ -104,12 +104,13 @@ def run_trial(task: dict, pool=None) -> dict:
         'verdict': d.verdict, 'culprit': d.culprit, 'culprits': d.culprits,
         'partial': d.partial, 'partial_reasons': d.partial_reasons, 'explained': d.explained,
         'blind_spots': [b['effect'] for b in d.blind_spots],
+        'mass_z': d.mass_z,
         'predicted': d.culprit if d.verdict == 'effect' else d.verdict,
         'steps': [{k: s.get(k) for k in ('effect', 'params', 'reduction', 'p_improves',
                                          'confidence', 'heldout_gap_before',
                                          'heldout_gap_after', 'heldout_gap_drift_refit',
                                          'drift_test', 'heldout_gap_drift_refit_final',
-                                         'heldout_contribution', 'effect_size')}
+                                         'heldout_contribution', 'effect_size', 'mass_test')}
                   for s in d.steps],
         'top': top['effect'] if top else None,
         'top_reduction': best['reduction'] if best else 0.0,

@@ -65,4 +65,5 @@ BODY_SOFTENING = register(Effect(
     'softening'))
 SEAT_MASS_EFFECT = register(Effect(
     'seat_mass', 'body', 'mass of the suspension mobile part M0 different',
-    (Param(SEAT_MASS, 'kg', 0.5, 200.0, log=True),), _overrides, fit_seat_mass, 'mass'))
+    (Param(SEAT_MASS, 'kg', 0.5, 200.0, log=True),), _overrides, fit_seat_mass, 'mass',
+    stands_in_for=(SEAT_MASS,)))

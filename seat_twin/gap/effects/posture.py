@@ -71,4 +71,7 @@ FEET_ON_FOOTREST = register(Effect(
     # without the seat frame's acceleration the suspension's stiffness and damping re-adjust
     # to what a heavier lower body does to the other channels (validation: named in 8 of
     # the 10 single-effect trials that recorded it, none of the 4 that did not)
-    needs=('seat_frame_accel',)))
+    needs=('seat_frame_accel',),
+    # the footrest mass adds to M1 (TwinParams.lower_mass_effective): an M1 re-calibrated far
+    # above the weighed value is what it looks like once drift has absorbed it
+    stands_in_for=('body.lower_mass',)))
