@@ -106,3 +106,16 @@ def test_unnamed_true_effects_count_those_listed_as_blind_spots():
     # results stored before blind spots were reported count as not listed
     assert summarise([_trial(0, ['end_stop'], 'none', [])])['counts'][
         'unnamed_blind_spot_rate'] == [0, 1]
+
+
+def test_mass_credits_count_the_true_ones():
+    t = [_trial(0, ['feet_on_footrest'], 'effect', ['feet_on_footrest']),
+         _trial(1, ['slide_friction'], 'effect', ['slide_friction', 'feet_on_footrest']),
+         _trial(2, [], 'effect', ['seat_mass']),
+         _trial(3, ['end_stop'], 'effect', ['end_stop'])]
+    t[0]['steps'] = [{'effect': 'feet_on_footrest', 'drift_test': 'mass'}]         # true
+    t[1]['steps'] = [{'effect': 'slide_friction', 'drift_test': 'beaten'},
+                     {'effect': 'feet_on_footrest', 'drift_test': 'mass'}]         # extra
+    t[2]['steps'] = [{'effect': 'seat_mass', 'drift_test': 'mass'}]                # null
+    t[3]['steps'] = [{'effect': 'end_stop', 'drift_test': 'waived'}]               # not one
+    assert summarise(t)['counts']['mass_credit_right_rate'] == [1, 3]

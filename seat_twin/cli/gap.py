@@ -205,7 +205,8 @@ def _validation_text(s: dict) -> str:
                  f"{_rate_text(s, 'right_set_partial_rate')}; wrong set flagged partial or "
                  f"unexplained {_rate_text(s, 'wrong_set_flagged_rate')}; true effects "
                  f"left unnamed that were listed as blind spots "
-                 f"{_rate_text(s, 'unnamed_blind_spot_rate')}")
+                 f"{_rate_text(s, 'unnamed_blind_spot_rate')}; effects credited by the "
+                 f"mass test that are true effects {_rate_text(s, 'mass_credit_right_rate')}")
         L.append(f"  median held-out gap reduction (effect trials) "
                  f"{_pct(s['median_heldout_reduction'])} (target >= 80 %)")
     L.append(f"  median diagnosis time {s['median_diagnose_s']:.1f} s (max "

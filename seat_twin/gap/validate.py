@@ -185,9 +185,11 @@ def summarise(results: list[dict]) -> dict:
         ``ool_flagged_rate`` (``unexplained`` or a partial effect), ``ool_unexplained_rate``,
         ``right_set_partial_rate`` / ``wrong_set_flagged_rate`` (effect trials whose set is
         right and yet flagged partial / whose set is wrong and flagged partial or
-        ``unexplained``), ``median_heldout_reduction`` (effect trials: 1 − J_final/J₀ of the
-        attributed model), the confusion matrix of the first culprit, and the misses (each with what
-        re-tuning the rig's values leaves of its effects, ``gaps_after_retuning``). Every
+        ``unexplained``), ``mass_credit_right_rate`` (of the effects credited by the mass
+        test, the share that are true effects), ``median_heldout_reduction`` (effect
+        trials: 1 − J_final/J₀ of the attributed model), the confusion matrix of the first
+        culprit, and the misses (each with what re-tuning the rig's values leaves of its
+        effects, ``gaps_after_retuning``). Every
         rate also has its ``counts`` [successes, trials] and its Wilson 95 % interval
         (``intervals_95``, :func:`rate_interval`).
     """
@@ -221,6 +223,8 @@ def summarise(results: list[dict]) -> dict:
     # channel it needs was not recorded)
     unnamed = [e in r.get('blind_spots', ()) for r in eff for e in r['truth_effects']
                if not (r['verdict'] == 'effect' and e in r['culprits'])]
+    credited = [s['effect'] in r['truth_effects'] for r in results
+                for s in r.get('steps', ()) if s.get('drift_test') == 'mass']
     misses = [r for r in results if
               (kind(r) in ('single', 'double') and not set_ok(r))
               or (kind(r) == 'none' and r['verdict'] != 'none')
@@ -241,6 +245,8 @@ def summarise(results: list[dict]) -> dict:
         'right_set_partial_rate': (sum(r['partial'] for r in eff_right), len(eff_right)),
         'wrong_set_flagged_rate': (sum(map(flagged, eff_wrong)), len(eff_wrong)),
         'unnamed_blind_spot_rate': (sum(unnamed), len(unnamed)),
+        # effects credited by the mass test (step 6): the share that were true effects
+        'mass_credit_right_rate': (sum(credited), len(credited)),
     }
     out = {'trials': len(results), 'single_trials': len(single),
            'double_trials': len(double), 'null_trials': len(null), 'ool_trials': len(ool),
