@@ -158,6 +158,22 @@ def test_out_of_library_is_not_passed_off():
     assert r['verdict'] == 'unexplained' or r['partial'], (r['verdict'], r['culprits'])
 
 
+@pytest.mark.slow
+def test_a_dead_band_absorbed_only_by_masses_no_weighing_allows_is_unexplained():
+    """Trial 14 of ``gap validate --out-of-library --seed 5``: a spring dead band.
+
+    Re-calibration brings the held-out gap to the noise only by moving M0 and M2 to +15 %
+    and M1 to -15 % (the bounds, ±3 σ of the ±5 % weighing, whose truth draws stay within
+    ±1 σ); no stand-in brings them back, so nothing is credited, and ``none`` would claim
+    that values a rig may have explain the record.
+    """
+    r = _trial(5, 14, 1, out_of_library='random')
+    assert r['truth'] == 'ool:spring_dead_band'
+    assert r['steps'] == [] and r['verdict'] == 'unexplained', r['verdict']
+    assert set(r['mass_z']['off']) == {'seat.mass', 'body.lower_mass', 'body.upper_mass'}
+    assert all(abs(z) > 2.5 for z in r['mass_z']['baseline'].values())
+
+
 def _trial(seed, index, n_effects, out_of_library=None):
     """Trial ``index`` of a ``gap validate`` campaign of ``seed``, by the validation's path."""
     from seat_twin.gap.validate import run_trial

@@ -87,3 +87,15 @@ def test_a_gap_at_the_noise_floor_already_is_all_explained():
     assert v == 'effect' and ex == 1.0                 # (0.0010 / 0.0002 = 5) -> 1
     assert decide_verdict(0.0059, 0.0059, 0.0060, False, thr)[:2] == ('none', 0.0)
     assert np.isfinite(ex)
+
+
+def test_none_needs_masses_a_weighing_allows():
+    thr = {'j_none': 0.038, 'r_none': 1.73}
+    off = {'body.upper_mass': -3.0}
+    # within noise (1.5 x the floor), nothing attributed: none, unless a mass is 2 sigma off
+    assert decide_verdict(0.003, 0.003, 0.002, False, thr)[0] == 'none'
+    assert decide_verdict(0.003, 0.003, 0.002, False, thr, masses_off=off)[0] == 'unexplained'
+    assert decide_verdict(0.003, 0.003, 0.002, False, thr, masses_off={})[0] == 'none'
+    # an attributed effect's verdict is left as it was
+    assert decide_verdict(0.1, 0.003, 0.002, True, thr, masses_off=off)[:2] == \
+        decide_verdict(0.1, 0.003, 0.002, True, thr)[:2]

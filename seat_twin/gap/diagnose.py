@@ -645,10 +645,13 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
     # the part of the held-out gap that sensor noise explains, from the final model's
     # residual spectrum: what is left above it is the gap to explain
     j_floor = W.noise_floor({c: meas_h[c] - final[c][hold] for c in names}, scales, fs)
+    final_masses = mass_z(current, nominal, ctx.fixed)
+    masses_off = {m: z for m, z in final_masses.items() if abs(z) >= MASS_CREDIT_Z - 1e-9}
     verdict, explained, partial_reasons = decide_verdict(
         j0, j_cur, j_floor, bool(steps), thr,
         waived=[(s['effect'], s['heldout_gap_after'], s['heldout_gap_drift_refit'])
-                for s in steps if s.get('drift_test') == 'waived'])
+                for s in steps if s.get('drift_test') == 'waived'],
+        masses_off=masses_off)
     if bar is not None:
         bar.close()
     timing['total'] = time.perf_counter() - t_start
@@ -665,7 +668,7 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
         rankings=rankings, fits=first_fits, predictions=preds, split=split,
         blind_spots=blind_spots(effects, [s['effect'] for s in steps], names),
         mass_z={'sigma': MASS_PRIOR_SIGMA, 'baseline': mass_z(base_aug, nominal),
-                'final': mass_z(current, nominal, ctx.fixed)})
+                'final': final_masses, 'off': sorted(masses_off)})
     if verdict == 'effect':
         d.culprit = d.culprits[0]
     return d
@@ -836,7 +839,7 @@ def drift_test(heldout_gap: float, drift_refit_gap: float, reduction: float, *,
 
 
 def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
-                   thr: dict, waived=()) -> tuple[str, float, list[str]]:
+                   thr: dict, waived=(), masses_off=None) -> tuple[str, float, list[str]]:
     """Verdict of a diagnosis from its held-out gaps (module docstring, item 6).
 
     Parameters
@@ -854,6 +857,12 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
     waived : iterable of (str, float, float)
         (effect, its held-out gap, the drift refit's) of each attributed effect whose drift
         test was waived (:func:`drift_test`): each makes an ``effect`` verdict partial.
+    masses_off : dict, optional
+        ``{mass: z}`` of the final model's masses at least
+        :data:`~seat_twin.gap.fitting.MASS_CREDIT_Z` σ of the weighing from the configured
+        ones (:func:`mass_z`). With nothing attributed they make the verdict
+        ``unexplained``: ``none`` says the twin reproduces the record with values a rig may
+        have, and a mass no weighing allows is not one.
 
     Returns
     -------
@@ -905,6 +914,10 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
     if j0 > thr['j_none'] or (j_floor > 0 and j0 > r_none * j_floor):
         # the gap is above what noise explains: absolutely (j_none), or relative to this
         # record's own noise floor (r_none, calibrated on drift-only trials)
+        return 'unexplained', 0.0, reasons
+    if masses_off:
+        # within noise, but only with a mass the weighing rules out (no drift-only null's
+        # re-calibration moved one 2 sigma, except one at sigma 0.2 whose M2 went -3 sigma)
         return 'unexplained', 0.0, reasons
     return 'none', 0.0, reasons
 

@@ -65,6 +65,18 @@ def summary(d) -> str:
             L.append(f"VERDICT: unexplained - the best library explanation "
                      f"({' + '.join(d.culprits)}) explains only {d.explained:.0%} of the excess "
                      f"held-out gap (< 50 %); it is a partial explanation, see WHERE")
+        elif d.mass_z.get('off') and not (
+                d.heldout_j0 > thr['j_none']
+                or (d.noise_floor > 0
+                    and d.heldout_j0 > thr.get('r_none', math.inf) * d.noise_floor)):
+            L.append("VERDICT: unexplained - the re-calibrated twin reproduces the record "
+                     "within noise only with "
+                     + ', '.join(f"{m} {math.exp(z * MASS_PRIOR_SIGMA) - 1:+.0%} of the "
+                                 f"configured value ({z:+.1f} sigma of the weighing)"
+                                 for m, z in d.mass_z['final'].items()
+                                 if m in d.mass_z['off'])
+                     + ": no weighing is that far off, so either the configured masses are "
+                       "wrong or the masses absorb something outside the library (see WHERE)")
         else:
             L.append(f"VERDICT: unexplained - held-out gap {d.heldout_j0:.4f} above the noise "
                      f"level {thr['j_none']:.4f} but no library effect passes the tests")

@@ -69,8 +69,10 @@ FEET_ON_FOOTREST = register(Effect(
     (Param(FEET, '', continuous=False), Param(FOOT_MASS, 'kg', 0.2, 30.0, log=True)),
     _overrides, fit_feet_on_footrest, 'mass', structural=True,
     # without the seat frame's acceleration the suspension's stiffness and damping re-adjust
-    # to what a heavier lower body does to the other channels (validation: named in 8 of
-    # the 10 single-effect trials that recorded it, none of the 4 that did not)
+    # to what a heavier lower body does to the other channels (validation: named by the
+    # held-out tests in 8 of the 10 single-effect trials that recorded it, none of the 4
+    # that did not; those 4 are named by the mass test, M1 having moved 2.2-3.0 sigma, but a
+    # footrest that moves M1 less stays unseen without the channel)
     needs=('seat_frame_accel',),
     # the footrest mass adds to M1 (TwinParams.lower_mass_effective): an M1 re-calibrated far
     # above the weighed value is what it looks like once drift has absorbed it
