@@ -577,7 +577,10 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
             alt = mass_credit(ranking, {e: fits[e].augmentation for e in fits},
                               current, nominal, ctx.fixed, thr['p_min'])
             if alt is not None:
-                best, passed = dict(alt, step=k + 1, drift_test='mass'), True
+                # the drift refit is of the current model, the same for every candidate
+                best, passed = dict(alt, step=k + 1, drift_test='mass',
+                                    heldout_gap_drift_refit=best['heldout_gap_drift_refit']
+                                    ), True
         if not passed:
             rejected = best
             break

@@ -85,7 +85,7 @@ def summary(d) -> str:
                  f"gap {s['heldout_gap_before']:.4f} -> {s['heldout_gap_after']:.4f} "
                  f"(reduction {s['reduction']:.0%}, P(improves) {s['p_improves']:.3f}, "
                  f"confidence {s['confidence']:.2f}; drift-only refit on held-out "
-                 f"{s['heldout_gap_drift_refit']:.4f}"
+                 f"{_fmt(s.get('heldout_gap_drift_refit'))}"
                  + (f", not beaten: test waived for a first-step reduction >= g_clear "
                     f"{thr['g_clear']:.0%}" if s.get('drift_test') == 'waived' else '')
                  + (f", not beaten in step 1 (waived, reduction >= g_clear "
