@@ -649,7 +649,7 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
     # residual spectrum: what is left above it is the gap to explain
     j_floor = W.noise_floor({c: meas_h[c] - final[c][hold] for c in names}, scales, fs)
     final_masses = mass_z(current, nominal, ctx.fixed)
-    masses_off = {m: z for m, z in final_masses.items() if abs(z) >= MASS_CREDIT_Z - 1e-9}
+    masses_off = masses_beyond_weighing(final_masses)
     verdict, explained, partial_reasons = decide_verdict(
         j0, j_cur, j_floor, bool(steps), thr,
         waived=[(s['effect'], s['heldout_gap_after'], s['heldout_gap_drift_refit'])
@@ -696,15 +696,15 @@ def mass_z(aug: Augmentation, nominal: TwinParams, exclude=()) -> dict[str, floa
         ``{mass: z}`` for :data:`~seat_twin.gap.fitting.MASSES` (0 when not overridden):
         how many of the weighing's σ (±5 %) the model's mass is from the configured one.
     """
-    out = {}
-    for m in MASSES:
-        if m in exclude:
-            continue
-        v = aug.overrides.get(m)
-        ref = float(getattr(nominal, m.replace('.', '_')))
-        out[m] = (math.log(float(v) / ref) / MASS_PRIOR_SIGMA
-                  if v is not None and ref > 0 else 0.0)
-    return out
+    mult = _multipliers(nominal, {m: aug.overrides[m] for m in MASSES
+                                  if m in aug.overrides and m not in exclude})
+    return {m: math.log(mult[m]) / MASS_PRIOR_SIGMA if m in mult else 0.0
+            for m in MASSES if m not in exclude}
+
+
+def masses_beyond_weighing(z: dict[str, float]) -> dict[str, float]:
+    """Return the masses of ``z`` (:func:`mass_z`) at least MASS_CREDIT_Z σ off."""
+    return {m: v for m, v in z.items() if abs(v) >= MASS_CREDIT_Z - 1e-9}
 
 
 def mass_credit(ranking: list[dict], models: dict[str, Augmentation], current: Augmentation,
@@ -746,7 +746,7 @@ def mass_credit(ranking: list[dict], models: dict[str, Augmentation], current: A
         far off or no candidate passes.
     """
     z_cur = mass_z(current, nominal, fixed)
-    off = {m for m, z in z_cur.items() if abs(z) >= MASS_CREDIT_Z - 1e-9}
+    off = set(masses_beyond_weighing(z_cur))
     if not off:
         return None
     for row in ranking:       # best held-out gap first
@@ -757,7 +757,7 @@ def mass_credit(ranking: list[dict], models: dict[str, Augmentation], current: A
             continue
         own = {p.name for p in eff.parameters}
         z_new = mass_z(models[row['effect']], nominal, set(fixed) | own)
-        if any(abs(z) >= MASS_CREDIT_Z - 1e-9 for z in z_new.values()):
+        if masses_beyond_weighing(z_new):
             continue
         return dict(row, mass_test={m: {'z_before': z_cur[m], 'z_after': z_new.get(m)}
                                     for m in sorted(off)})
@@ -914,15 +914,22 @@ def decide_verdict(j0: float, j_final: float, j_floor: float, attributed: bool,
                            f"g_clear of the held-out gap, but its fit does not carry over "
                            f"whole")
         return 'effect', float(explained), reasons
-    if j0 > thr['j_none'] or (j_floor > 0 and j0 > r_none * j_floor):
-        # the gap is above what noise explains: absolutely (j_none), or relative to this
-        # record's own noise floor (r_none, calibrated on drift-only trials)
+    if above_noise(j0, j_floor, thr):
         return 'unexplained', 0.0, reasons
     if masses_off:
         # within noise, but only with a mass the weighing rules out (no drift-only null's
         # re-calibration moved one 2 sigma, except one at sigma 0.2 whose M2 went -3 sigma)
         return 'unexplained', 0.0, reasons
     return 'none', 0.0, reasons
+
+
+def above_noise(j: float, j_floor: float, thr: dict) -> bool:
+    """Return whether a held-out gap ``j`` is above what noise explains.
+
+    Absolutely (``thr['j_none']``), or relative to the record's own noise floor ``j_floor``
+    (``thr['r_none']``, calibrated on drift-only trials; absent: not used).
+    """
+    return j > thr['j_none'] or (j_floor > 0 and j > thr.get('r_none', math.inf) * j_floor)
 
 
 def _with_effects(nuisance: dict, steps: list[dict]) -> Augmentation:

@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from seat_twin.gap.diagnose import above_noise
 from seat_twin.gap.fitting import MASS_PRIOR_SIGMA
 from seat_twin.jsonio import dumps
 
@@ -65,10 +66,7 @@ def summary(d) -> str:
             L.append(f"VERDICT: unexplained - the best library explanation "
                      f"({' + '.join(d.culprits)}) explains only {d.explained:.0%} of the excess "
                      f"held-out gap (< 50 %); it is a partial explanation, see WHERE")
-        elif d.mass_z.get('off') and not (
-                d.heldout_j0 > thr['j_none']
-                or (d.noise_floor > 0
-                    and d.heldout_j0 > thr.get('r_none', math.inf) * d.noise_floor)):
+        elif d.mass_z.get('off') and not above_noise(d.heldout_j0, d.noise_floor, thr):
             L.append("VERDICT: unexplained - the re-calibrated twin reproduces the record "
                      "within noise only with "
                      + ', '.join(f"{m} {math.exp(z * MASS_PRIOR_SIGMA) - 1:+.0%} of the "
