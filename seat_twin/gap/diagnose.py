@@ -76,7 +76,6 @@ MIN_HOLDOUT_S = 10.0
 NUISANCE_MAX_NFEV = 10   # baseline re-calibration budget per trust-region round
 JOINT_REFIT = 4          # candidates refitted jointly with the nuisance set (first step)
 JOINT_REFIT_LATER = 2    # ... in the later steps
-LATER_CANDIDATES = 6     # later steps search this many best of the previous, and every posture
 MAX_EFFECTS = 3          # at most this many effects attributed
 EXPLAINED_MIN = 0.5      # attributed effects must explain this share of the excess gap
 PARTIAL_BELOW = 0.8      # an effect verdict explaining less is flagged partial
@@ -485,15 +484,10 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
     remaining = list(effects)
     for k in range(max_effects):
         fits: dict[str, Fit] = {}
-        if k > 0:
-            # later steps search the best of the previous step's ranking (an effect that did
-            # not reduce the gap there is not the next one to explain it) and every posture:
-            # a posture is judged only once the nuisance set has re-adjusted to it, so its
-            # rank on a model that lacked another effect says nothing (hands on the wheel
-            # ranked last in step 2 beside cross-axis coupling, its nuisance not refitted)
-            prev = [r['effect'] for r in rankings[-1] if r['effect'] in remaining]
-            remaining = prev[:LATER_CANDIDATES] + [
-                e for e in prev[LATER_CANDIDATES:] if REGISTRY[e].structural]
+        # every step searches every effect not yet attributed: an effect that barely moved the
+        # gap while a dominant one was missing can be the next to explain it (a damper
+        # asymmetry behind a backrest contact ranked 9th of 11 in step 1 and took 75 % of the
+        # gap left in step 2, two-effect trial 17; docs/gap.md, step 5)
         def fit_one(eff):
             try:
                 return REGISTRY[eff].fit(ctx.fork())
