@@ -210,7 +210,8 @@ class Diagnosis:
                                              'p_improves', 'heldout_gap_drift_refit',
                                              'drift_test', 'heldout_gap_drift_refit_final',
                                              'mass_test', 'heldout_gap_without',
-                                             'heldout_contribution', 'effect_size')
+                                             'heldout_contribution', 'effect_size',
+                                             'effect_size_on_top', 'effect_size_alone')
                            if k in s}   # the drop-one keys: with two or more effects
                           for s in self.steps],
                 'explained': self.explained, 'partial': self.partial,
@@ -604,13 +605,15 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
                     others, final_nuis, ctx_hold, heldout_gap)
                 if j_cur < s['heldout_gap_drift_refit_final']:
                     s['drift_test'] = 'confirmed'
-        # dominant first: each effect's own size in the final model, the mean-square change
-        # of the predicted channels (about their means, / s_c², mean over channels, whole
-        # record) when it alone is removed with every other value kept — how much of the
-        # rig's response it accounts for, not how much re-calibration could absorb of it
+        # dominant first: each effect's own size in the final model, the smaller of the
+        # mean-square change of the predicted channels it makes on top of the others and
+        # alone — how much of the rig's response it accounts for, not how much
+        # re-calibration could absorb of it
         sizes = effect_sizes(steps, final_nuis, pred, names, scales)
         for s, size in zip(steps, sizes, strict=True):
-            s['effect_size'] = size
+            s['effect_size'] = size['size']
+            s['effect_size_on_top'] = size['on_top']
+            s['effect_size_alone'] = size['alone']
     timing['fit'] = time.perf_counter() - t_fit
     timing['fit_simulations'] = ctx.n_evals
     timing['steps'] = len(rankings)
@@ -935,15 +938,21 @@ def _with_effects(nuisance: dict, steps: list[dict]) -> Augmentation:
 
 
 def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
-                 scales: dict) -> list[float]:
+                 scales: dict) -> list[dict[str, float]]:
     """Each attributed effect's own size in the final model.
 
-    The final model is the twin with ``nuisance`` and every step's effect at its fitted
-    parameters; the size of effect i is the normalised mean-square change of the predicted
-    channels when effect i alone is removed (every other value kept):
-    mean over channels of var(y_final,c − y_without_i,c) / s_c², over the whole record.
-    This is the validation's definition of the dominant effect (its clean gap) applied to the
-    identified model.
+    The validation calls an effect dominant by its clean gap: the smaller of what it does
+    alone to the rig and what it adds on top of the others (two effects can mask or amplify
+    each other). The same two measures are taken on the identified model, whose nuisance
+    values are ``nuisance`` and whose effects are those of ``steps`` at their fitted
+    parameters; each is the normalised mean-square change of the predicted channels, mean
+    over channels of var(y_a,c − y_b,c) / s_c², over the whole record (about the means: a
+    recorded channel's DC offset is unknown):
+
+    - ``on_top``: the final model against the final model without effect i;
+    - ``alone``: the twin with effect i only against the twin with no effect (both with the
+      final nuisance values);
+    - ``size`` = min(on_top, alone).
 
     Parameters
     ----------
@@ -960,16 +969,21 @@ def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
 
     Returns
     -------
-    list of float
-        One size per step [1].
+    list of dict
+        One ``{'size', 'on_top', 'alone'}`` per step [1].
     """
+    def ms(a, b):
+        return float(np.mean([np.var(a[c] - b[c]) / scales[c] ** 2 for c in names]))
+
     full = pred(_with_effects(nuisance, steps))
-    sizes = []
+    bare = pred(_with_effects(nuisance, []))
+    out = []
     for i in range(len(steps)):
-        without = pred(_with_effects(nuisance, [o for j, o in enumerate(steps) if j != i]))
-        sizes.append(float(np.mean([np.var(full[c] - without[c]) / scales[c] ** 2
-                                    for c in names])))
-    return sizes
+        on_top = ms(full, pred(_with_effects(nuisance, [o for j, o in enumerate(steps)
+                                                        if j != i])))
+        alone = ms(pred(_with_effects(nuisance, [steps[i]])), bare)
+        out.append({'size': min(on_top, alone), 'on_top': on_top, 'alone': alone})
+    return out
 
 
 def _heldout_without(others: list[dict], nuisance: dict, ctx, score) -> float:

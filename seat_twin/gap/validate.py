@@ -110,7 +110,9 @@ def run_trial(task: dict, pool=None) -> dict:
                                          'confidence', 'heldout_gap_before',
                                          'heldout_gap_after', 'heldout_gap_drift_refit',
                                          'drift_test', 'heldout_gap_drift_refit_final',
-                                         'heldout_contribution', 'effect_size', 'mass_test')}
+                                         'heldout_contribution', 'effect_size',
+                                         'effect_size_on_top', 'effect_size_alone',
+                                         'mass_test')}
                   for s in d.steps],
         'top': top['effect'] if top else None,
         'top_reduction': best['reduction'] if best else 0.0,
