@@ -10,7 +10,8 @@ read back, as ``seat-twin gap`` does.
   ±5 %, acquisition faults): a drift-only bag gives ``none``, a friction bag names
   ``slide_friction`` and recovers its level (the same to the last digit on two threads);
   a record without ``seat_frame_accel`` lists the footrest as a blind spot;
-- ``-m slow``: two effects attributed in order, a posture found in the second step, a
+- ``-m slow``: two effects attributed in order, a posture found in the second step, an
+  effect masked in the first step found in the second, a
   large first-step effect credited though the held-out drift refit beats it (alone: partial;
   confirmed once the second effect is in), a saturating damper (outside the library)
   reported as unexplained or partial, the effect most confounded with the masses (M0), and
@@ -213,6 +214,24 @@ def test_posture_found_after_another_effect():
     assert sorted(r['truth_effects']) == ['hands_on_wheel', 'vertical_coupling']
     assert r['verdict'] == 'effect', r['steps']
     assert sorted(r['culprits']) == sorted(r['truth_effects']), r['culprits']
+
+
+@pytest.mark.slow
+def test_an_effect_masked_in_the_first_step_is_searched_in_the_second():
+    """A backrest contact and a damper asymmetry: both named, the contact first.
+
+    Trial 17 of ``gap validate --effects 2 --seed 2``. Beside the contact (97 % of the
+    held-out gap) the asymmetry ranked 9th of 11 in step 1, with no reduction; a second
+    step that searched only the six best of the first never looked for it again.
+    """
+    r = _trial(2, 17, 2)
+    assert r['truth_effects'] == ['backrest_contact', 'damper_asymmetry']
+    assert r['verdict'] == 'effect', r['steps']
+    assert r['culprits'] == r['truth_effects'], r['steps']
+    asym = next(s for s in r['steps'] if s['effect'] == 'damper_asymmetry')
+    a = r['truth_params']['suspension.damping_asymmetry']
+    # measured 0.562 for 0.566
+    assert asym['params']['suspension.damping_asymmetry'] == pytest.approx(a, rel=0.05)
 
 
 @pytest.mark.slow

@@ -114,6 +114,16 @@ def run_trial(task: dict, pool=None) -> dict:
                                          'effect_size_on_top', 'effect_size_alone',
                                          'mass_test')}
                   for s in d.steps],
+        # the candidate the last step turned down: what a further effect would have had to
+        # beat (the later steps' null distribution, on trials whose effects are all named)
+        'rejected': ({**{k: d.rejected.get(k) for k in ('step', 'effect', 'params',
+                                                         'reduction', 'p_improves',
+                                                         'heldout_gap_before',
+                                                         'heldout_gap_after',
+                                                         'heldout_gap_drift_refit',
+                                                         'drift_test')},
+                      'credible': bool(d.rejected.get('credible'))}
+                     if d.rejected else None),
         'top': top['effect'] if top else None,
         'top_reduction': best['reduction'] if best else 0.0,
         'top_p_improves': best['p_improves'] if best else 0.0,
