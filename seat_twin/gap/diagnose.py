@@ -975,13 +975,21 @@ def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
     def ms(a, b):
         return float(np.mean([np.var(a[c] - b[c]) / scales[c] ** 2 for c in names]))
 
-    full = pred(_with_effects(nuisance, steps))
-    bare = pred(_with_effects(nuisance, []))
+    sims: dict[tuple, dict] = {}
+
+    def with_steps(idx) -> dict:
+        # each subset simulated once: with two effects, "without one" is "the other alone"
+        key = tuple(idx)
+        if key not in sims:
+            sims[key] = pred(_with_effects(nuisance, [steps[j] for j in key]))
+        return sims[key]
+
+    n = len(steps)
+    full, bare = with_steps(range(n)), with_steps(())
     out = []
-    for i in range(len(steps)):
-        on_top = ms(full, pred(_with_effects(nuisance, [o for j, o in enumerate(steps)
-                                                        if j != i])))
-        alone = ms(pred(_with_effects(nuisance, [steps[i]])), bare)
+    for i in range(n):
+        on_top = ms(full, with_steps(j for j in range(n) if j != i))
+        alone = ms(with_steps([i]), bare)
         out.append({'size': min(on_top, alone), 'on_top': on_top, 'alone': alone})
     return out
 

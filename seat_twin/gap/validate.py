@@ -40,11 +40,6 @@ def _nominal_yaml(path: Path, flat: dict) -> None:
     path.write_text(yaml.safe_dump({'twin': {'ros__parameters': tree}}, sort_keys=True))
 
 
-def _finite_or_none(v):
-    """Return ``v``, or None for a float NaN / inf."""
-    return None if isinstance(v, float) and not math.isfinite(v) else v
-
-
 def run_trial(task: dict, pool=None) -> dict:
     """Run one trial and return its JSON-ready result.
 
@@ -65,6 +60,7 @@ def run_trial(task: dict, pool=None) -> dict:
     from seat_twin.gap import truth as T
     from seat_twin.gap.diagnose import diagnose, load_thresholds
     from seat_twin.gap.rig import load_rig_bag, write_rig_bag
+    from seat_twin.jsonio import to_jsonable
     from seat_twin.model.params import TwinParams, params_from_file
 
     if pool is not None:
@@ -121,12 +117,13 @@ def run_trial(task: dict, pool=None) -> dict:
                   for s in d.steps],
         # the candidate the last step turned down: what a further effect would have had to
         # beat (the later steps' null distribution, on trials whose effects are all named)
-        # (a drift refit not computed, NaN, is null: results compare equal across runs)
-        'rejected': ({**{k: _finite_or_none(d.rejected.get(k))
-                         for k in ('step', 'effect', 'params', 'reduction', 'p_improves',
-                                   'heldout_gap_before', 'heldout_gap_after',
-                                   'heldout_gap_drift_refit', 'drift_test')},
-                      'credible': bool(d.rejected.get('credible'))}
+        # (in JSON form: a drift refit not computed, NaN, is null, so results compare equal
+        # across runs)
+        'rejected': (to_jsonable({k: d.rejected.get(k)
+                                  for k in ('step', 'effect', 'params', 'reduction',
+                                            'p_improves', 'heldout_gap_before',
+                                            'heldout_gap_after', 'heldout_gap_drift_refit',
+                                            'drift_test', 'credible')})
                      if d.rejected else None),
         'top': top['effect'] if top else None,
         'top_reduction': best['reduction'] if best else 0.0,
