@@ -83,6 +83,13 @@ PARTIAL_BELOW = 0.8      # an effect verdict explaining less is flagged partial
 # the held-out gap, the share the verdict asks of an explanation (calibration may raise it)
 G_CLEAR_MIN = EXPLAINED_MIN
 THRESHOLD_KEYS = ('g_min', 'p_min', 'j_none')
+# the keys of an attributed step in the JSON of a diagnosis and of a validation trial
+# (docs/gap.md, JSON); the drop-one keys (heldout_gap_without ... effect_size_alone) exist
+# only with two or more effects
+STEP_KEYS = ('effect', 'params', 'heldout_gap_before', 'heldout_gap_after', 'reduction',
+             'confidence', 'p_improves', 'heldout_gap_drift_refit', 'drift_test',
+             'heldout_gap_drift_refit_final', 'mass_test', 'heldout_gap_without',
+             'heldout_contribution', 'effect_size', 'effect_size_on_top', 'effect_size_alone')
 
 
 def load_thresholds(recalibrate: bool = True, path: str | Path | None = None
@@ -205,13 +212,7 @@ class Diagnosis:
                 'confidence')
         return {'verdict': self.verdict, 'culprit': self.culprit,
                 'culprits': self.culprits,
-                'steps': [{k: s[k] for k in ('effect', 'params', 'heldout_gap_before',
-                                             'heldout_gap_after', 'reduction', 'confidence',
-                                             'p_improves', 'heldout_gap_drift_refit',
-                                             'drift_test', 'heldout_gap_drift_refit_final',
-                                             'mass_test', 'heldout_gap_without',
-                                             'heldout_contribution', 'effect_size',
-                                             'effect_size_on_top', 'effect_size_alone')
+                'steps': [{k: s[k] for k in STEP_KEYS
                            if k in s}   # the drop-one keys: with two or more effects
                           for s in self.steps],
                 'explained': self.explained, 'partial': self.partial,

@@ -58,7 +58,7 @@ def run_trial(task: dict, pool=None) -> dict:
     dict
     """
     from seat_twin.gap import truth as T
-    from seat_twin.gap.diagnose import diagnose, load_thresholds
+    from seat_twin.gap.diagnose import STEP_KEYS, diagnose, load_thresholds
     from seat_twin.gap.rig import load_rig_bag, write_rig_bag
     from seat_twin.jsonio import to_jsonable
     from seat_twin.model.params import TwinParams, params_from_file
@@ -107,14 +107,7 @@ def run_trial(task: dict, pool=None) -> dict:
         'blind_spots': [b['effect'] for b in d.blind_spots],
         'mass_z': d.mass_z,
         'predicted': d.culprit if d.verdict == 'effect' else d.verdict,
-        'steps': [{k: s.get(k) for k in ('effect', 'params', 'reduction', 'p_improves',
-                                         'confidence', 'heldout_gap_before',
-                                         'heldout_gap_after', 'heldout_gap_drift_refit',
-                                         'drift_test', 'heldout_gap_drift_refit_final',
-                                         'heldout_contribution', 'effect_size',
-                                         'effect_size_on_top', 'effect_size_alone',
-                                         'mass_test')}
-                  for s in d.steps],
+        'steps': [{k: s.get(k) for k in STEP_KEYS} for s in d.steps],
         # the candidate the last step turned down: what a further effect would have had to
         # beat (the later steps' null distribution, on trials whose effects are all named)
         # (in JSON form: a drift refit not computed, NaN, is null, so results compare equal
