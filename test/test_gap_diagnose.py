@@ -322,12 +322,14 @@ def test_drop_one_contribution_of_two_effects(tmp_path):
     got = {s['effect']: s['heldout_contribution'] for s in d.steps}
     for e in expect:   # measured within 0.3 % (fitted g and τ, noise cross terms)
         assert got[e] == pytest.approx(expect[e], rel=0.02), (got, expect)
-    # each effect's own size in the final model: the same residuals over the whole record
-    # (no measurement involved), hence the dominant one
+    # each effect's own size in the final model: the same changes over the whole record (no
+    # measurement involved), each normalised by the larger std of the two signals compared,
+    # hence the dominant one: (g − 1)² / max(g, 1)² for the gain
     n_ch = len(rec.channels)
-    size = {'sensor_gain': float(np.var((g - 1.0) * y[ca])) / scales[ca] ** 2 / n_ch,
-            'sensor_delay': float(np.var(shift(y[cb], rec.fs_hz, tau) - y[cb]))
-            / scales[cb] ** 2 / n_ch}
+    y_lag = shift(y[cb], rec.fs_hz, tau)
+    size = {'sensor_gain': (g - 1.0) ** 2 / max(g, 1.0) ** 2 / n_ch,
+            'sensor_delay': float(np.var(y_lag - y[cb]))
+            / max(np.std(y_lag), np.std(y[cb])) ** 2 / n_ch}
     got = {s['effect']: s['effect_size'] for s in d.steps}
     for e in size:
         assert got[e] == pytest.approx(size[e], rel=0.02), (got, size)

@@ -1,17 +1,23 @@
-"""Dominant first: an effect's size is the smaller of its size on top and alone.
+"""Dominant first: an effect's size, by the validation's measure of a change.
 
-What it does on top of the others, and alone (:func:`seat_twin.gap.diagnose.effect_sizes`), as
-the validation defines its dominant effect.
+:func:`seat_twin.gap.diagnose.effect_sizes` takes, for each attributed effect, the smaller of
+what it does on top of the others and alone, each as var(y_a − y_b) / max(std y_a, std y_b)²
+on the channels scored (:func:`seat_twin.gap.where.change_size`), as the validation defines
+its dominant effect.
 
-Closed form on one channel y(t) of the nominal twin carrying a gain g and a lag τ (both act
-on the recorded output, so no simulation beyond y is needed to derive the answer):
+Closed forms on one channel y(t) of the nominal twin (the sensor effects act on the recorded
+output, so no simulation beyond y is needed to derive the answers):
 
-- the gain alone changes y by (g − 1) y; on top of the lag by (g − 1) y(t − τ): the same
-  variance, to the held edge samples;
-- the lag alone changes y by y(t − τ) − y(t); on top of the gain by g (y(t − τ) − y(t)):
-  g² times the variance alone, so its size is the part alone.
-
-Each mean square is var(·) / s_c² over the one channel scored.
+- a gain g changes y by (g − 1) y, so its size is (g − 1)² / max(g, 1)²: a gain g and a
+  gain 1/g are changes of one size, (1 − g)² for g < 1. Normalised by the recorded channel
+  instead (g y), a gain below 1 would be inflated by 1/g² against the effects beside it;
+- a lag τ changes y by y(t − τ) − y(t); on top of a gain g by g (y(t − τ) − y(t)), against a
+  signal g times larger: the same size on top and alone;
+- min(on top, alone), with two effects that cancel: a pred in which gains g_a and g_b of two
+  sensors both act on one channel as y (g_a + g_b − 1). With g_a = 1.5, g_b = 0.5 the full
+  model is the bare twin; alone, g_a has size (0.5/1.5)² = 1/9 and on top (y against
+  0.5 y) 1/4; g_b alone 1/4 and on top (y against 1.5 y) 1/9. Each effect's size is 1/9,
+  one through its part alone, the other through its part on top.
 """
 from __future__ import annotations
 
@@ -23,30 +29,74 @@ from seat_twin.gap.model import Augmentation, predict, shift
 from seat_twin.model.params import TwinParams
 
 FS_HZ = 250.0
-GAIN = 1.4
 LAG_S = 0.012
 CHANNEL = 'seat_accel'
-SCALE = 0.7    # s_c, any positive value [m/s²]
+NO_FLOORS: dict = {}
 
 
-def test_size_is_the_smaller_of_on_top_and_alone():
+def _twin():
     rng = np.random.default_rng(3)
     floor_x = rng.normal(0.0, 1.0, int(20 * FS_HZ))
     p = TwinParams()
 
     def pred(aug):
         return predict(p, aug, floor_x, FS_HZ, [CHANNEL])
-    y = pred(Augmentation())[CHANNEL]
-    steps = [{'effect': 'sensor_gain', 'params': {'channel': CHANNEL, 'gain': GAIN}},
-             {'effect': 'sensor_delay', 'params': {'channel': CHANNEL, 'delay_s': LAG_S}}]
-    gain, lag = effect_sizes(steps, {}, pred, [CHANNEL], {CHANNEL: SCALE})
-    lag_alone = float(np.var(shift(y, FS_HZ, LAG_S) - y)) / SCALE ** 2
-    gain_alone = float(np.var((GAIN - 1.0) * y)) / SCALE ** 2
+    return pred, pred(Augmentation())[CHANNEL]
+
+
+def _gain(g, channel=CHANNEL):
+    return {'effect': 'sensor_gain', 'params': {'channel': channel, 'gain': g}}
+
+
+@pytest.mark.parametrize('g', [0.78, 1.0 / 0.78, 1.4])
+def test_a_gain_has_the_size_of_its_change_against_the_larger_signal(g):
+    pred, _y = _twin()
+    (size,) = effect_sizes([_gain(g)], {}, pred, [CHANNEL], NO_FLOORS)
+    expect = (g - 1.0) ** 2 / max(g, 1.0) ** 2
+    assert size['alone'] == pytest.approx(expect, rel=1e-9)
+    assert size['on_top'] == pytest.approx(expect, rel=1e-9)
+    if g < 1.0:   # the gain g and the gain 1/g: one size, (1 − g)²
+        assert size['size'] == pytest.approx((1.0 - g) ** 2, rel=1e-9)
+
+
+def test_a_lag_on_top_of_a_gain_has_its_size_alone():
+    pred, y = _twin()
+    g = 0.8
+    steps = [_gain(g), {'effect': 'sensor_delay',
+                        'params': {'channel': CHANNEL, 'delay_s': LAG_S}}]
+    gain, lag = effect_sizes(steps, {}, pred, [CHANNEL], NO_FLOORS)
+    y_lag = shift(y, FS_HZ, LAG_S)
+    lag_alone = float(np.var(y_lag - y)) / max(np.std(y_lag), np.std(y)) ** 2
     assert lag['alone'] == pytest.approx(lag_alone, rel=1e-9)
-    assert lag['on_top'] == pytest.approx(GAIN ** 2 * lag_alone, rel=1e-9)
-    assert lag['size'] == lag['alone']
-    assert gain['alone'] == pytest.approx(gain_alone, rel=1e-9)
-    # on top of the lag: (g − 1) y(t − τ), whose variance differs from that of (g − 1) y only
-    # by the few samples the lag holds at the start (3 of 5000)
-    assert gain['on_top'] == pytest.approx(gain_alone, rel=2e-3)
-    assert gain['size'] == min(gain['on_top'], gain['alone'])
+    assert lag['on_top'] == pytest.approx(lag_alone, rel=1e-9)
+    assert gain['alone'] == pytest.approx((1.0 - g) ** 2, rel=1e-9)
+    # on top of the lag: (g − 1) y(t − τ) against y(t − τ), exactly the same ratio
+    assert gain['on_top'] == pytest.approx((1.0 - g) ** 2, rel=1e-9)
+
+
+def test_size_is_the_smaller_of_on_top_and_alone():
+    _pred, y = _twin()
+
+    def pred(aug):
+        g = dict(aug.gains)
+        return {CHANNEL: y * (g.get('sensor_a', 1.0) + g.get('sensor_b', 1.0) - 1.0)}
+    a, b = effect_sizes([_gain(1.5, 'sensor_a'), _gain(0.5, 'sensor_b')], {}, pred, [CHANNEL],
+                        NO_FLOORS)
+    assert a['alone'] == pytest.approx(1 / 9, rel=1e-12)
+    assert a['on_top'] == pytest.approx(1 / 4, rel=1e-12)
+    assert b['alone'] == pytest.approx(1 / 4, rel=1e-12)
+    assert b['on_top'] == pytest.approx(1 / 9, rel=1e-12)
+    assert a['size'] == pytest.approx(1 / 9, rel=1e-12)
+    assert b['size'] == pytest.approx(1 / 9, rel=1e-12)
+
+
+def test_a_floor_keeps_a_near_zero_channel_from_counting_large():
+    _pred, y = _twin()
+    tiny = 1e-6 * y / np.std(y)            # a channel both models hold near zero
+
+    def pred(aug):
+        return {CHANNEL: tiny * dict(aug.gains).get(CHANNEL, 1.0)}
+    floor = 1e-3
+    (size,) = effect_sizes([_gain(1.5)], {}, pred, [CHANNEL], {CHANNEL: floor})
+    # var(0.5 tiny) / floor², not (0.5/1.5)²
+    assert size['size'] == pytest.approx(0.25e-12 / floor ** 2, rel=1e-9)

@@ -409,7 +409,9 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
             bar.set_postfix_str(label)
             bar.update(1)
 
-    scales = W.channel_scales(record, nominal.body_mass_on_seat + nominal.seat_mass)
+    moving_mass = nominal.body_mass_on_seat + nominal.seat_mass
+    scales = W.channel_scales(record, moving_mass)
+    floors = W.channel_floors(record, moving_mass)
     ctx = build_context(nominal, record.slice(0, split), scales)
     warm = int(round(WARMUP_S * fs))
     ctx_hold = build_context(nominal, record.slice(max(0, split - warm), n), scales) \
@@ -610,7 +612,7 @@ def _diagnose(record, nominal, holdout, progress, thresholds, effects, seed, rec
         # mean-square change of the predicted channels it makes on top of the others and
         # alone — how much of the rig's response it accounts for, not how much
         # re-calibration could absorb of it
-        sizes = effect_sizes(steps, final_nuis, pred, names, scales)
+        sizes = effect_sizes(steps, final_nuis, pred, names, floors)
         for s, size in zip(steps, sizes, strict=True):
             s['effect_size'] = size['size']
             s['effect_size_on_top'] = size['on_top']
@@ -939,16 +941,19 @@ def _with_effects(nuisance: dict, steps: list[dict]) -> Augmentation:
 
 
 def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
-                 scales: dict) -> list[dict[str, float]]:
+                 floors: dict) -> list[dict[str, float]]:
     """Each attributed effect's own size in the final model.
 
     The validation calls an effect dominant by its clean gap: the smaller of what it does
     alone to the rig and what it adds on top of the others (two effects can mask or amplify
     each other). The same two measures are taken on the identified model, whose nuisance
     values are ``nuisance`` and whose effects are those of ``steps`` at their fitted
-    parameters; each is the normalised mean-square change of the predicted channels, mean
-    over channels of var(y_a,c − y_b,c) / s_c², over the whole record (about the means: a
-    recorded channel's DC offset is unknown):
+    parameters; each is the normalised mean-square change of the predicted channels over the
+    whole record, by the validation's measure (:func:`seat_twin.gap.where.change_size`): mean
+    over channels of var(y_a,c − y_b,c) / max(std y_a,c, std y_b,c, floor_c)². Normalised by
+    the signals compared, not by the record's scale s_c: a sensor gain g < 1 has already
+    scaled the recorded channel down, and by s_c its size would be inflated by 1/g² against
+    the effects it is ranked with (two-effect trials 30, 84, 96 of seed 2).
 
     - ``on_top``: the final model against the final model without effect i;
     - ``alone``: the twin with effect i only against the twin with no effect (both with the
@@ -965,8 +970,8 @@ def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
         Augmentation -> predicted channels (dict of arrays).
     names : list of str
         Channels scored.
-    scales : dict
-        Channel normalisations s_c.
+    floors : dict
+        Normalisation floors per channel (:func:`seat_twin.gap.where.channel_floors`).
 
     Returns
     -------
@@ -974,7 +979,7 @@ def effect_sizes(steps: list[dict], nuisance: dict, pred, names: list[str],
         One ``{'size', 'on_top', 'alone'}`` per step [1].
     """
     def ms(a, b):
-        return float(np.mean([np.var(a[c] - b[c]) / scales[c] ** 2 for c in names]))
+        return W.change_size({c: a[c] for c in names}, b, floors)
 
     sims: dict[tuple, dict] = {}
 

@@ -32,6 +32,7 @@ from fractions import Fraction
 import numpy as np
 
 from seat_twin.gap.rig import CHANNELS, RigRecord
+from seat_twin.gap.where import change_size
 from seat_twin.model.params import TwinParams
 
 TRUTH_EFFECTS = ('slide_friction', 'end_stop', 'body_softening', 'backrest_contact',
@@ -298,15 +299,11 @@ def _clean_gap(y: dict, y0: dict) -> float:
     """Mean NMSE between two sets of clean channels, each difference taken about its mean.
 
     About the mean because every recorded channel carries an unknown DC offset
-    (:func:`_imperfections`): a change of a channel's mean is not visible in a record.
+    (:func:`_imperfections`): a change of a channel's mean is not visible in a record. Each
+    channel is normalised by the larger std of the two (:func:`seat_twin.gap.where.change_size`,
+    without floors).
     """
-    js = []
-    for c in y:
-        s = max(float(np.std(y0[c])), float(np.std(y[c])))
-        if s > 0:
-            d = y[c] - y0[c]
-            js.append(float(np.var(d)) / s ** 2)
-    return float(np.mean(js)) if js else 0.0
+    return change_size(y, y0)
 
 
 class _Absorbed(Exception):

@@ -29,17 +29,46 @@ STOP_FRACTION = 0.8         # |travel| > fraction × stroke counts as "near the 
 STOP_HALF_WINDOW_S = 0.2
 
 
-def channel_scales(rec: RigRecord, body_mass_kg: float) -> dict[str, float]:
-    """Normalisation s_c per channel (module docstring), units of the channel."""
+def channel_floors(rec: RigRecord, body_mass_kg: float) -> dict[str, float]:
+    """Floor of the normalisation per channel (module docstring), units of the channel.
+
+    5 % of what a rigid transmission of the record's floor acceleration would give: its
+    rms for an acceleration, times the moving mass for a force, its 1.6 Hz displacement for
+    the travel.
+    """
     a_ref = float(np.sqrt(np.mean(rec.floor_x ** 2))) or 1.0
     floors = {'travel': 0.05 * a_ref / (2 * math.pi * 1.6) ** 2,  # m, rigid 1.6 Hz displacement
               'seat_pan_force': 0.05 * a_ref * body_mass_kg,
               'backrest_force': 0.05 * a_ref * body_mass_kg}
-    out = {}
-    for c, v in rec.channels.items():
-        floor = floors.get(c, 0.05 * a_ref)
-        out[c] = max(float(np.sqrt(np.mean((v - v.mean()) ** 2))), floor)
-    return out
+    return {c: floors.get(c, 0.05 * a_ref) for c in rec.channels}
+
+
+def channel_scales(rec: RigRecord, body_mass_kg: float) -> dict[str, float]:
+    """Normalisation s_c per channel (module docstring), units of the channel."""
+    floors = channel_floors(rec, body_mass_kg)
+    return {c: max(float(np.sqrt(np.mean((v - v.mean()) ** 2))), floors[c])
+            for c, v in rec.channels.items()}
+
+
+def change_size(a: dict, b: dict, floors: dict | None = None) -> float:
+    """Normalised size [1] of the change between two sets of channels, ``a`` against ``b``.
+
+    Mean over the channels of ``a`` of var(a_c − b_c) / s_c² with s_c = max(std(a_c),
+    std(b_c), floor_c): about the means, since a recorded channel's DC offset is unknown, and
+    by the larger of the two signals compared, so that a gain g and a gain 1/g on a channel
+    are changes of one size, (1 − g)² for g < 1, whichever of the two is the reference.
+    ``floors`` (:func:`channel_floors`, none by default) keeps a channel both hold near zero
+    from counting a small change as a large one; a channel with s_c = 0 is skipped.
+
+    The validation's clean gap (:mod:`seat_twin.gap.truth`) and the diagnoser's effect sizes
+    (:func:`seat_twin.gap.diagnose.effect_sizes`) are both this measure.
+    """
+    js = []
+    for c in a:
+        s = max(float(np.std(a[c])), float(np.std(b[c])), (floors or {}).get(c, 0.0))
+        if s > 0:
+            js.append(float(np.var(a[c] - b[c])) / s ** 2)
+    return float(np.mean(js)) if js else 0.0
 
 
 def nmse(meas: np.ndarray, sim: np.ndarray, scale: float) -> float:
