@@ -106,9 +106,11 @@ def node_cmd(module: str, *ros_args) -> list:
     return [sys.executable, '-m', f'seat_twin.nodes.{module}', '--ros-args', *ros_args]
 
 
-def last_json(stdout: str) -> dict:
+def last_json(stdout: str, stderr: str | None = None, rc: int | None = None) -> dict:
+    """Return the last JSON line of a command's stdout; without one, fail with its rc, stderr."""
     lines = [ln for ln in stdout.splitlines() if ln.startswith('{')]
-    assert lines, f'no JSON on stdout:\n{stdout}'
+    assert lines, (f'no JSON on stdout (rc {rc}):\n{stdout}'
+                   + ('' if stderr is None else f'\nstderr (end):\n{stderr[-4000:]}'))
     return json.loads(lines[-1])
 
 

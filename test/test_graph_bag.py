@@ -32,7 +32,7 @@ def graph_run(tmp_path_factory):
                          '--log-dir', d / 'logs'), timeout=150) as p:
         rc, stdout, stderr = p.finish()
     assert rc == 0, f'launch failed ({rc}):\n{stdout}\n{stderr}'
-    return {'bag': bag, 'out': out, 't': t, 'x': x, 'res': last_json(stdout), 'dir': d}
+    return {'bag': bag, 'out': out, 't': t, 'x': x, 'res': last_json(stdout, stderr, rc), 'dir': d}
 
 
 def test_graph_seat_equals_simulate(graph_run):

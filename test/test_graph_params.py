@@ -53,7 +53,7 @@ def run(tmp_path_factory):
     finally:
         lis.close()
     assert rc == 0, f'launch failed ({rc}):\n{stdout}\n{stderr}'
-    return {'t': t, 'x': x, 'out': out, 'res': last_json(stdout), 'calls': calls}
+    return {'t': t, 'x': x, 'out': out, 'res': last_json(stdout, stderr, rc), 'calls': calls}
 
 
 def test_set_accepted_and_read_back(run):

@@ -31,7 +31,7 @@ def test_per_sample_topics_complete_and_consistent(tmp_path):
               timeout=120) as p:
         rc, stdout, stderr = p.finish()
     assert rc == 0, f'{stdout}\n{stderr}'
-    res = last_json(stdout)
+    res = last_json(stdout, stderr, rc)
     assert res['graph']['samples_lost'] == 0
     assert res['graph']['record']['messages'] == {k: len(t) for k in TOPICS}
     fields = [('/excitation', 'accel.linear.x'), ('/twin/lower_body_accel', 'accel.linear.x'),

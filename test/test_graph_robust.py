@@ -103,7 +103,7 @@ def run(tmp_path_factory):
             rc, stdout, stderr = p.finish(60)
     finally:
         lis.close()
-    info.update(rc=rc, res=last_json(stdout), stderr=stderr, out=out, x=x)
+    info.update(rc=rc, res=last_json(stdout, stderr, rc), stderr=stderr, out=out, x=x)
     return info
 
 

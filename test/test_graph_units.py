@@ -195,6 +195,47 @@ def test_launcher_rejects_bad_input_before_starting(tmp_path):
         GraphLauncher(LaunchOptions(params=str(bad)))
 
 
+def test_launcher_keeps_its_result_when_stopping_fails(monkeypatch, tmp_path):
+    """Ctrl-C at start-up, then the stop and the close both raise: the result still comes back.
+
+    The error of the stop is the result's error (exit code 2), the close's a warning: a
+    failure while shutting down must not lose the counts and SEAT values of the run.
+    """
+    from seat_twin.launch import launcher as L
+
+    class FakeWatcher:
+        def __init__(self, ns):
+            self.closed = False
+
+        def close(self):
+            raise RuntimeError('handle still in use')
+
+    monkeypatch.setattr(L, 'Watcher', FakeWatcher)
+    g = L.GraphLauncher(L.LaunchOptions(rig=True, log_dir=str(tmp_path)))
+    monkeypatch.setattr(g, '_spawn', lambda name, cmd: None)
+
+    def ctrl_c(cmds):
+        raise KeyboardInterrupt
+
+    def stop():
+        raise OSError('no such process')
+
+    seen = {}
+
+    def result(interrupted, wall_s):
+        seen['interrupted'] = interrupted
+        return {'graph': {'warnings': [], 'error': g.error}}
+
+    monkeypatch.setattr(g, '_connect', ctrl_c)
+    monkeypatch.setattr(g, 'stop', stop)
+    monkeypatch.setattr(g, '_result', result)
+    res = g.run()
+    assert seen == {'interrupted': True}
+    assert res['graph']['error'] == 'stopping the graph failed: OSError: no such process'
+    assert res['graph']['warnings'] == ["the launcher's own node did not close cleanly: "
+                                        'RuntimeError: handle still in use']
+
+
 def test_param_value_conversion():
     from rcl_interfaces.msg import ParameterType as T
 

@@ -403,7 +403,7 @@ def recorded_run(tmp_path_factory):
                          d / 'logs'), timeout=150) as p:
         rc, stdout, stderr = p.finish()
     assert rc == 0, stderr
-    return {'bag': bag, 'out': out, 't': t, 'x': x, 'res': last_json(stdout), 'dir': d}
+    return {'bag': bag, 'out': out, 't': t, 'x': x, 'res': last_json(stdout, stderr, rc), 'dir': d}
 
 
 def test_seat_on_the_recording_equals_the_summary(recorded_run):

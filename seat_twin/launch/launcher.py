@@ -766,12 +766,21 @@ class GraphLauncher:
         finally:
             restore_signals(old_handlers)
             self.progress.end_line()
+            # nothing is lost: a failure while stopping or closing becomes the result's error
+            # or warning, and the result (counts, SEAT so far) is still returned and printed
             try:
                 self.stop()
-            finally:
-                result = self._result(interrupted, time.monotonic() - t_start)
-                if self.watcher is not None:
+            except Exception as exc:  # noqa: BLE001 - reported in the result, exit code 2
+                if self.error is None:
+                    self.error = f'stopping the graph failed: {type(exc).__name__}: {exc}'
+            result = self._result(interrupted, time.monotonic() - t_start)
+            if self.watcher is not None:
+                try:
                     self.watcher.close()
+                except Exception as exc:  # noqa: BLE001 - the nodes are stopped already
+                    result['graph']['warnings'].append(
+                        f"the launcher's own node did not close cleanly: "
+                        f'{type(exc).__name__}: {exc}')
         return result
 
     def _connect(self, cmds: dict) -> None:
